@@ -1,0 +1,62 @@
+# vtolgen — the two commands a newcomer needs are `make generate` and `make test`.
+# Both set up everything themselves: Debian packages (when missing), a virtual environment
+# with pinned Python packages (pyproject.toml), then do their work.
+# Area-specific targets live in mk/*.mk (runtime, audit, sim, ...), included below; each
+# appends the checks it adds to `make test` to TEST_STEPS.
+
+SHELL := /bin/bash
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+VTOLGEN := $(VENV)/bin/vtolgen
+STAMP := $(VENV)/.installed-stamp
+DEPS_STAMP := build/.deps-stamp
+# Debian packages the build and the tests use (DESIGN.md, "The bar for C").
+APT_PACKAGES := gcc clang gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm valgrind cppcheck cmake
+TEST_STEPS :=
+
+.PHONY: all generate test deps venv check-generated pytest clean help
+
+all: generate
+
+help:
+	@echo "make generate   write generated/ (C sources, headers, manifest) from derive/"
+	@echo "make test       the whole test suite (pytest + C tests), with set-up"
+	@echo "make audit | sim | bench | arm | gains   see README.md"
+
+# --- set-up ---------------------------------------------------------------------------------
+deps: $(DEPS_STAMP)
+$(DEPS_STAMP):
+	@missing=""; for p in $(APT_PACKAGES); do \
+	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q "install ok installed" || missing="$$missing $$p"; \
+	done; \
+	if [ -n "$$missing" ]; then \
+	  echo "installing Debian packages:$$missing"; \
+	  SUDO=""; [ "$$(id -u)" = 0 ] || SUDO=sudo; \
+	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq --no-install-recommends $$missing; \
+	fi
+	@mkdir -p build && touch $@
+
+venv: $(STAMP)
+$(STAMP): pyproject.toml
+	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q --disable-pip-version-check -e '.[test,plot]'
+	@touch $@
+
+# --- the two commands -----------------------------------------------------------------------
+generate: $(STAMP)
+	$(VTOLGEN) generate
+
+test: $(STAMP) $(DEPS_STAMP) check-generated pytest $(TEST_STEPS)
+	@echo "make test: all steps passed"
+
+check-generated: $(STAMP)
+	$(VTOLGEN) generate --check
+
+pytest: $(STAMP) $(DEPS_STAMP)
+	$(PY) -m pytest -q -p no:cacheprovider tests
+
+clean:
+	rm -rf build
+
+-include mk/*.mk

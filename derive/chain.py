@@ -1,0 +1,265 @@
+"""The controller chain of Roberts & Tayebi, written once, in CasADi SX.
+
+Each function is one equation of the paper (numbers in the names). `build_chain` strings them
+together: errors (7)-(8) -> mu_d (35) -> u_t, Q_d (14)-(16) -> Q~ (20) -> mu~ (9)-(10),
+f_v1 (37) -> tau2 (50) -> alpha (22)-(26) -> theta1' (51) -> h_beta1 (52) -> Omega_d (56)
+-> Omega_d' = f_Omega_d + g_Omega_d theta_a (65) by automatic differentiation along the design
+model -> torque (68), theta2' (69), theta3' (70).
+
+Readings of the transcription applied here (each proved by a test that computes):
+  (34) tau1 = -k_theta phi(v~) (mu + theta1_hat + k_theta z(v~) - r'')   [theta_1 read as theta1_hat]
+  (36) v~' = f_v1 + theta1~   (the second line "= f_v1 + theta_2" is a transcription artefact)
+  (42) f_mu_d has -theta1_hat' (the dot is lost in print)
+  (52) h_beta1 = r''' - g_th1 Gamma_v v~ - g_th1 alpha(theta1_hat, delta_a + k_theta, tau2)
+                 - K_p phi(p~) v~ + k_v phi(v~) K_p z(p~)   (alpha is a vector: no trailing v~)
+"""
+import casadi as ca
+
+from .layout import Field, Layout
+from .params import PARAMS
+from .projection import alpha_23
+from .so3 import S, Z_HAT, quat_dot_5, quat_inv, quat_mul_2, rot_R
+
+V3, M3 = (3,), (3, 3)
+
+STATE = Layout("state", [
+    Field("p", V3, "position, m, inertial (NED)"),
+    Field("v", V3, "velocity, m/s, inertial (NED)"),
+    Field("q", (4,), "attitude quaternion (q0, q1, q2, q3), scalar first, body FRD -> NED"),
+    Field("omega", V3, "body angular velocity, rad/s, FRD"),
+], "vehicle state")
+
+ESTIMATES = Layout("estimates", [
+    Field("theta1", V3, "theta1_hat, estimate of theta_a = F_d / m, m/s^2 (51)"),
+    Field("theta2", V3, "theta2_hat, second estimate of theta_a, m/s^2 (69)"),
+    Field("theta3", V3, "theta3_hat, estimate of theta_b = eps_M F_d, N m (70)"),
+], "adaptive estimates (the controller's dynamic state)")
+
+REFERENCE = Layout("reference", [
+    Field("r", V3, "r, m"), Field("r_d1", V3, "r', m/s"), Field("r_d2", V3, "r'', m/s^2"),
+    Field("r_d3", V3, "r''', m/s^3"), Field("r_d4", V3, "r'''', m/s^4"),
+], "reference trajectory and its first four derivatives, inertial (NED)")
+
+OUTPUTS = Layout("outputs", [
+    Field("u_t", (), "u_t = T / m, m/s^2 (14)"),
+    Field("thrust", (), "T = m u_t, N, along -body z"),
+    Field("torque", V3, "u, N m, body axes (68)"),
+    Field("theta1_dot", V3, "(51)"), Field("theta2_dot", V3, "(69)"), Field("theta3_dot", V3, "(70)"),
+    Field("q_d", (4,), "Q_d (15)-(16)"),
+    Field("omega_d", V3, "Omega_d (56), rad/s"),
+    Field("f_omega_d", V3, "f_Omega_d of (65)"),
+    Field("g_omega_d", M3, "g_Omega_d of (65)"),
+    Field("mu_d", V3, "mu_d (35), m/s^2"),
+    Field("q_tilde", (4,), "Q~ (20)"),
+    Field("c1", (), "c_1 = u_t + g - mu_d3 of (19); 0 on the extraction singularity (13)"),
+], "controller outputs and the internal signals worth logging")
+
+
+# --- saturations (29)-(30) -----------------------------------------------------------------
+
+def z_29(u):
+    """(29): z(u) = (1 + u^T u)^(-1/2) u."""
+    return u / ca.sqrt(1 + ca.dot(u, u))
+
+
+def phi_30(u):
+    """(30): phi(u) = dz/du = (1 + u^T u)^(-3/2) (I - S(u)^2)."""
+    s = 1 + ca.dot(u, u)
+    Su = S(u)
+    return (ca.DM.eye(3) - Su @ Su) / (s * ca.sqrt(s))
+
+
+# --- translational design ------------------------------------------------------------------
+
+def errors_7_8(x, ref):
+    """(7)-(8): p~ = p - r, v~ = v - r'."""
+    return x["p"] - ref["r"], x["v"] - ref["r_d1"]
+
+
+def mu_d_35(ref, theta1, p_t, v_t, P):
+    """(35): mu_d = r'' - theta1_hat - K_p z(p~) - K_v z(v~)."""
+    return ref["r_d2"] - theta1 - P["Kp"] @ z_29(p_t) - P["Kv"] * z_29(v_t)
+
+
+def thrust_14(mu_d, g):
+    """(14): u_t = ||g z_hat - mu_d||."""
+    return ca.norm_2(g * Z_HAT - mu_d)
+
+
+def c1_19(u_t, mu_d, g):
+    """c_1 = u_t + g - mu_d3 (after (19))."""
+    return u_t + g - mu_d[2]
+
+
+def Q_d_15_16(mu_d, u_t, c1):
+    """(15)-(16): q_d0 = (1/2 (1 + (g - mu_d3)/u_t))^(1/2) = (c_1 / (2 u_t))^(1/2),
+    q_d = (mu_d2, -mu_d1, 0) / (2 u_t q_d0)."""
+    qd0 = ca.sqrt(c1 / (2 * u_t))
+    qd = ca.vertcat(mu_d[1], -mu_d[0], 0) / (2 * u_t * qd0)
+    return ca.vertcat(qd0, qd)
+
+
+def Phi_19(mu_d, u_t, c1):
+    """(19): beta = Phi(mu_d) mu_d' (Lemma 2)."""
+    m1, m2 = mu_d[0], mu_d[1]
+    Psi = ca.vertcat(
+        ca.horzcat(-m1 * m2, -m2 * m2 + u_t * c1, m2 * c1),
+        ca.horzcat(m1 * m1 - u_t * c1, m1 * m2, -m1 * c1),
+        ca.horzcat(m2 * u_t, -m1 * u_t, 0),
+    )
+    return Psi / (u_t * u_t * c1)
+
+
+def Q_tilde_20(Q_d, Q):
+    """(20): Q~ = Q_d^-1 ⊙ Q."""
+    return quat_mul_2(quat_inv(Q_d), Q)
+
+
+def mu_9(u_t, R, g):
+    """(9): mu = g z_hat - u_t R^T z_hat."""
+    return g * Z_HAT - u_t * (R.T @ Z_HAT)
+
+
+def q_bar_40(Q_t):
+    """(40): q_bar = S(z_hat) q~ + q~0 z_hat."""
+    return S(Z_HAT) @ Q_t[1:4] + Q_t[0] * Z_HAT
+
+
+def f_v1_37(p_t, v_t, mu_t, P):
+    """(37): f_v1 = -K_p z(p~) - k_v z(v~) + mu~."""
+    return -P["Kp"] @ z_29(p_t) - P["kv"] * z_29(v_t) + mu_t
+
+
+def tau2_50(v_t, f_v1, Phi, q_t, P):
+    """(50): tau2 = -(k_theta/g_th1) phi(v~) f_v1 + Gamma_v v~ + gamma_q phi(v~) K_v Phi^T q~."""
+    ph = phi_30(v_t)
+    return (-P["kth_over_gth1"] * (ph @ f_v1) + P["Gv"] @ v_t
+            + P["gq"] * P["Kv"] * (ph @ (Phi.T @ q_t)))
+
+
+def theta1_dot_51(theta1, tau2, P, n):
+    """(51): theta1_hat' = g_th1 (tau2 + alpha(theta1_hat, delta_a + k_theta, tau2))."""
+    a = alpha_23(theta1, P["d1_sq"], tau2, P["ka1"], P["dal_sq"], n)
+    return P["gth1"] * (tau2 + a), a
+
+
+def h_beta1_52(ref, p_t, v_t, alpha1, P):
+    """(52), reconstructed: h_beta1 = r''' - g_th1 Gamma_v v~ - g_th1 alpha1
+    - K_p phi(p~) v~ + k_v phi(v~) K_p z(p~)."""
+    return (ref["r_d3"] - P["gth1"] * (P["Gv"] @ v_t) - P["gth1"] * alpha1
+            - P["Kp"] @ (phi_30(p_t) @ v_t) + P["kv"] * (phi_30(v_t) @ (P["Kp"] @ z_29(p_t))))
+
+
+def Omega_d_56(Phi, h_beta1, u_t, q_bar, R, v_t, q_t, P):
+    """(56): Omega_d = Phi h_beta1 + (2 u_t / gamma_q) S(q_bar) R Gamma_v v~ - K_q q~."""
+    return (Phi @ h_beta1 + P["two_over_gq"] * u_t * (S(q_bar) @ (R @ (P["Gv"] @ v_t)))
+            - P["Kq"] @ q_t)
+
+
+# --- rotational design ---------------------------------------------------------------------
+
+def torque_68(q_t, Omega, R, theta2, theta3, f_Od, g_Od, Omega_t, P):
+    """(68): u = -g_q q~ + S(Omega) I_b Omega - S(z_hat) R theta3 + I_b f_Od + I_b g_Od theta2
+    - K_w Omega~."""
+    Ib = P["Ib"]
+    return (-P["gq"] * q_t + ca.cross(Omega, Ib @ Omega) - ca.cross(Z_HAT, R @ theta3)
+            + Ib @ (f_Od + g_Od @ theta2) - P["Kw"] @ Omega_t)
+
+
+def theta2_dot_69(theta2, g_Od, Omega_t, P, n):
+    """(69): theta2_hat' = g_th2 (tau + alpha(theta2_hat, delta_a, tau)), tau = -g_Od^T I_b Omega~."""
+    tau = -(g_Od.T @ (P["Ib"] @ Omega_t))
+    return P["gth2"] * (tau + alpha_23(theta2, P["d2_sq"], tau, P["ka2"], P["dal_sq"], n))
+
+
+def theta3_dot_70(theta3, R, Omega_t, P, n):
+    """(70): theta3_hat' = g_th3 (tau + alpha(theta3_hat, delta_b, tau)), tau = -R^T S(z_hat) Omega~."""
+    tau = -(R.T @ ca.cross(Z_HAT, Omega_t))
+    return P["gth3"] * (tau + alpha_23(theta3, P["d3_sq"], tau, P["ka3"], P["dal_sq"], n))
+
+
+# --- the chain -----------------------------------------------------------------------------
+
+def virtual_controls(x, est, ref, P, n):
+    """Everything up to Omega_d (56): the part of the chain that is differentiated in time."""
+    s = {}
+    s["p_t"], s["v_t"] = errors_7_8(x, ref)
+    s["mu_d"] = mu_d_35(ref, est["theta1"], s["p_t"], s["v_t"], P)
+    s["u_t"] = thrust_14(s["mu_d"], P["g"])
+    s["c1"] = c1_19(s["u_t"], s["mu_d"], P["g"])
+    s["Q_d"] = Q_d_15_16(s["mu_d"], s["u_t"], s["c1"])
+    s["Phi"] = Phi_19(s["mu_d"], s["u_t"], s["c1"])
+    s["R"] = rot_R(x["q"])
+    s["Q_t"] = Q_tilde_20(s["Q_d"], x["q"])
+    s["q_t"] = s["Q_t"][1:4]
+    s["q_bar"] = q_bar_40(s["Q_t"])
+    s["mu"] = mu_9(s["u_t"], s["R"], P["g"])
+    s["mu_t"] = s["mu"] - s["mu_d"]  # (10)
+    s["f_v1"] = f_v1_37(s["p_t"], s["v_t"], s["mu_t"], P)
+    s["tau2"] = tau2_50(s["v_t"], s["f_v1"], s["Phi"], s["q_t"], P)
+    s["theta1_dot"], s["alpha1"] = theta1_dot_51(est["theta1"], s["tau2"], P, n)
+    s["h_beta1"] = h_beta1_52(ref, s["p_t"], s["v_t"], s["alpha1"], P)
+    s["Omega_d"] = Omega_d_56(s["Phi"], s["h_beta1"], s["u_t"], s["q_bar"], s["R"], s["v_t"],
+                              s["q_t"], P)
+    return s
+
+
+def design_model_rates(x, est, ref, s, theta_a):
+    """Time derivatives of (x, theta1_hat, reference) along the design model: (3), (4) with the
+    coupling neglected (v' = mu + theta_a), (5), (51) and the reference derivatives."""
+    xdot = {"p": x["v"], "v": s["mu"] + theta_a, "q": quat_dot_5(x["q"], x["omega"]),
+            "omega": ca.SX.zeros(3)}  # Omega_d does not depend on Omega; its rate is unused
+    estdot = {"theta1": s["theta1_dot"], "theta2": ca.SX.zeros(3), "theta3": ca.SX.zeros(3)}
+    refdot = {"r": ref["r_d1"], "r_d1": ref["r_d2"], "r_d2": ref["r_d3"], "r_d3": ref["r_d4"],
+              "r_d4": ca.SX.zeros(3)}
+    return xdot, estdot, refdot
+
+
+def time_derivative(expr, flats, rates):
+    """d/dt expr = sum_k (d expr / d flat_k) rate_k, one forward sweep (jtimes) per group."""
+    total = 0
+    for flat, rate in zip(flats, rates):
+        total = total + ca.jtimes(expr, flat, rate)
+    return total
+
+
+def Omega_d_dot_65(x_flat, est_flat, ref_flat, x, est, ref, s):
+    """(65): Omega_d' = f_Od + g_Od theta_a by AD; the affine split in theta_a is checked."""
+    theta_a = ca.SX.sym("theta_a", 3)
+    xdot, estdot, refdot = design_model_rates(x, est, ref, s, theta_a)
+    dOd = time_derivative(
+        s["Omega_d"], [x_flat, est_flat, ref_flat],
+        [STATE.flatten_sx(xdot), ESTIMATES.flatten_sx(estdot), REFERENCE.flatten_sx(refdot)])
+    if not ca.is_linear(dOd, theta_a):
+        raise AssertionError("Omega_d' is not affine in theta_a: the split (65) does not hold")
+    g_Od = ca.jacobian(dOd, theta_a)
+    if ca.depends_on(g_Od, theta_a):
+        raise AssertionError("g_Omega_d depends on theta_a")
+    f_Od = ca.substitute(dOd, theta_a, ca.SX.zeros(3))
+    return f_Od, g_Od, dOd, theta_a
+
+
+def build_chain(n):
+    """The whole chain on fresh symbols. Returns (inputs, signals, outputs dict)."""
+    x_flat, x = STATE.sym("x")
+    est_flat, est = ESTIMATES.sym("est")
+    ref_flat, ref = REFERENCE.sym("ref")
+    par_flat, P = PARAMS.sym("par")
+    s = virtual_controls(x, est, ref, P, n)
+    f_Od, g_Od, dOd, theta_a = Omega_d_dot_65(x_flat, est_flat, ref_flat, x, est, ref, s)
+    s.update(f_Od=f_Od, g_Od=g_Od, Omega_d_dot=dOd, theta_a=theta_a)
+    s["Omega_t"] = x["omega"] - s["Omega_d"]  # (11)
+    s["torque"] = torque_68(s["q_t"], x["omega"], s["R"], est["theta2"], est["theta3"],
+                            f_Od, g_Od, s["Omega_t"], P)
+    s["theta2_dot"] = theta2_dot_69(est["theta2"], g_Od, s["Omega_t"], P, n)
+    s["theta3_dot"] = theta3_dot_70(est["theta3"], s["R"], s["Omega_t"], P, n)
+    out = {
+        "u_t": s["u_t"], "thrust": P["m"] * s["u_t"], "torque": s["torque"],
+        "theta1_dot": s["theta1_dot"], "theta2_dot": s["theta2_dot"],
+        "theta3_dot": s["theta3_dot"], "q_d": s["Q_d"], "omega_d": s["Omega_d"],
+        "f_omega_d": f_Od, "g_omega_d": g_Od, "mu_d": s["mu_d"], "q_tilde": s["Q_t"],
+        "c1": s["c1"],
+    }
+    inputs = {"x": (x_flat, x), "est": (est_flat, est), "ref": (ref_flat, ref),
+              "par": (par_flat, P)}
+    return inputs, s, out

@@ -1,0 +1,116 @@
+"""Reading `configs/*.toml` into the CONFIG layout (plus projection order, bounds, plant).
+
+Every key is checked: a missing, unknown, non-finite or wrongly shaped value raises
+ConfigError naming `section.key`.
+"""
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .params import CONFIG
+
+
+class ConfigError(ValueError):
+    pass
+
+
+# section -> key -> (shape, kind); kind "real" | "int" | "bool"
+SCHEMA = {
+    "vehicle": {"mass": ((), "real"), "gravity": ((), "real"), "inertia": ((3, 3), "real")},
+    "gains": {"k1": ((), "real"), "kv": ((), "real"), "k_theta": ((), "real"),
+              "Gamma_v": ((3, 3), "real"), "K_q": ((3, 3), "real"), "K_w": ((3, 3), "real"),
+              "gamma_q": ((), "real"), "gamma_theta1": ((), "real"),
+              "gamma_theta2": ((), "real"), "gamma_theta3": ((), "real")},
+    "projection": {"delta_a": ((), "real"), "delta_b": ((), "real"),
+                   "eps_alpha": ((), "real"), "delta_alpha": ((), "real"), "n": ((), "int")},
+    "bounds": {"delta_r": ((), "real"), "delta_rz": ((), "real")},
+    "plant": {"disturbance_force": ((3,), "real"), "eps_M": ((), "real"),
+              "lever_arm": ((), "real"), "coupling": ((), "bool")},
+}
+# CONFIG layout field -> (section, key)
+CONFIG_KEYS = {"mass": "vehicle", "gravity": "vehicle", "inertia": "vehicle",
+               **{k: "gains" for k in SCHEMA["gains"]},
+               **{k: "projection" for k in ("delta_a", "delta_b", "eps_alpha", "delta_alpha")}}
+
+
+@dataclass
+class Config:
+    path: str
+    values: dict                      # CONFIG layout field -> float or 3x3 array
+    n: int
+    bounds: dict
+    plant: dict
+    raw: dict = field(repr=False, default_factory=dict)
+
+    def vector(self):
+        """The CONFIG layout as a flat float64 vector (row-major matrices)."""
+        return CONFIG.pack(self.values)
+
+    def replace(self, **changes):
+        """A copy with some CONFIG fields changed (for tests and tuning)."""
+        values = dict(self.values)
+        for k, v in changes.items():
+            if k not in values:
+                raise ConfigError(f"unknown config field {k!r}")
+            values[k] = np.asarray(v, dtype=float) if np.ndim(v) else float(v)
+        return Config(self.path, values, self.n, dict(self.bounds), dict(self.plant), self.raw)
+
+
+def _check(section, key, value, shape, kind):
+    name = f"{section}.{key}"
+    if kind == "bool":
+        if not isinstance(value, bool):
+            raise ConfigError(f"{name}: expected true or false, got {value!r}")
+        return value
+    if kind == "int":
+        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+            raise ConfigError(f"{name}: expected a non-negative integer, got {value!r}")
+        return value
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ConfigError(f"{name}: expected numbers of shape {shape}, got {value!r}") from None
+    if isinstance(value, bool) or arr.shape != tuple(shape):
+        raise ConfigError(f"{name}: expected shape {shape or 'scalar'}, got {value!r}")
+    if not np.all(np.isfinite(arr)):
+        raise ConfigError(f"{name}: non-finite value {value!r}")
+    return float(arr) if not shape else arr
+
+
+def parse(data, path="<config>"):
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: top level must be a table")
+    for section in data:
+        if section not in SCHEMA:
+            raise ConfigError(f"{path}: unknown section [{section}] (expected one of {', '.join(SCHEMA)})")
+    out = {}
+    for section, keys in SCHEMA.items():
+        table = data.get(section)
+        if not isinstance(table, dict):
+            raise ConfigError(f"{path}: missing section [{section}]")
+        for key in table:
+            if key not in keys:
+                raise ConfigError(f"{path}: unknown key {section}.{key}")
+        for key, (shape, kind) in keys.items():
+            if key not in table:
+                raise ConfigError(f"{path}: missing key {section}.{key}")
+            out[(section, key)] = _check(section, key, table[key], shape, kind)
+    values = {k: out[(sec, k)] for k, sec in CONFIG_KEYS.items()}
+    return Config(str(path), values, out[("projection", "n")],
+                  {k: out[("bounds", k)] for k in SCHEMA["bounds"]},
+                  {k: out[("plant", k)] for k in SCHEMA["plant"]}, data)
+
+
+def load(path):
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as e:
+        raise ConfigError(f"{path}: cannot read ({e.strerror})") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise ConfigError(f"{path}: invalid TOML: {e}") from None
+    return parse(data, path)

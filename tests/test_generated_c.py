@@ -1,0 +1,33 @@
+"""The generated C against the CasADi Function it was generated from, in double and float."""
+import numpy as np
+
+from vtolgen.derive import chain
+
+from conftest import fieldwise_rel_err
+
+
+def _worst(backend, reference, cases):
+    worst = {f.name: 0.0 for f in chain.OUTPUTS.fields}
+    for x, est, ref in cases:
+        err = fieldwise_rel_err(backend.evaluate(x, est, ref), reference.evaluate(x, est, ref),
+                                chain.OUTPUTS)
+        for k, e in err.items():
+            worst[k] = max(worst[k], e)
+    return worst
+
+
+def test_cases_exercise_the_projection(cfg, cases):
+    d = cfg.values["delta_a"] + cfg.values["k_theta"]
+    active = sum(np.linalg.norm(est[0:3]) > d for _, est, _ in cases)
+    assert len(cases) >= 1000 and active >= 300
+
+
+def test_c_double_equals_casadi(c_double, casadi_backend, cases):
+    worst = _worst(c_double, casadi_backend, cases)
+    assert max(worst.values()) <= 1e-12, worst
+
+
+def test_c_float_close_to_double(c_float, c_double, cases):
+    worst = _worst(c_float, c_double, cases)
+    print("float vs double, worst norm-wise relative error per output:", worst)
+    assert max(worst.values()) <= 1e-5, worst

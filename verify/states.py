@@ -1,0 +1,52 @@
+"""Random test states for the controller chain, shared by the tests, the audit and benches.
+
+A case is (x, est, ref) in the derive layouts. The distribution covers any attitude, errors
+of a few metres and m/s, references inside the bounds of Assumption 1, and estimates inside
+the projection balls with a chosen share in the shell delta < ||theta|| < delta + eps_alpha,
+where the projection alpha (23) is active.
+"""
+import numpy as np
+
+
+def _in_ball(rng, radius_lo, radius_hi):
+    d = rng.normal(size=3)
+    d /= np.linalg.norm(d)
+    return d * rng.uniform(radius_lo, radius_hi)
+
+
+def random_estimate(rng, delta, eps, active):
+    """Inside the ball of radius delta, or (active) in the shell (delta, delta + 0.999 eps)."""
+    if active:
+        return _in_ball(rng, delta * (1 + 1e-6), delta + 0.999 * eps)
+    return _in_ball(rng, 0.0, delta)
+
+
+def random_reference(rng, cfg):
+    dr, drz = cfg.bounds["delta_r"], cfg.bounds["delta_rz"]
+    while True:
+        r2 = _in_ball(rng, 0.0, dr)
+        if r2[2] < drz:
+            break
+    return np.concatenate([rng.normal(0, 2, 3), rng.normal(0, 1, 3), r2,
+                           rng.normal(0, 1, 3), rng.normal(0, 2, 3)])
+
+
+def random_case(rng, cfg, active_share=0.4):
+    v = cfg.values
+    ref = random_reference(rng, cfg)
+    q = rng.normal(size=4)
+    q /= np.linalg.norm(q)
+    x = np.concatenate([ref[0:3] + rng.normal(0, 1.5, 3), ref[3:6] + rng.normal(0, 1.5, 3),
+                        q, rng.normal(0, 1.5, 3)])
+    act = rng.uniform(size=3) < active_share
+    est = np.concatenate([
+        random_estimate(rng, v["delta_a"] + v["k_theta"], v["eps_alpha"], act[0]),
+        random_estimate(rng, v["delta_a"], v["eps_alpha"], act[1]),
+        random_estimate(rng, v["delta_b"], v["eps_alpha"], act[2]),
+    ])
+    return x, est, ref
+
+
+def random_cases(cfg, count, seed=0, active_share=0.4):
+    rng = np.random.default_rng(seed)
+    return [random_case(rng, cfg, active_share) for _ in range(count)]

@@ -1,0 +1,28 @@
+"""The `vtolgen` command: one subcommand per module, each with add_arguments(p) and run(args).
+
+Subcommands are imported lazily so that `vtolgen eval` does not pay for matplotlib etc.
+"""
+import argparse
+import importlib
+import sys
+
+# name -> (module, one-line help)
+COMMANDS = {
+    "generate": ("vtolgen.derive.generate_cmd", "write generated/ from derive/ (deterministic)"),
+    "eval": ("vtolgen.verify.eval_cmd", "evaluate the controller on JSON lines from stdin"),
+}
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(prog="vtolgen", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for name, (module, help_text) in COMMANDS.items():
+        p = sub.add_parser(name, help=help_text, description=help_text)
+        p.set_defaults(_module=module)
+        importlib.import_module(module).add_arguments(p)
+    args = parser.parse_args(argv)
+    return importlib.import_module(args._module).run(args) or 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
