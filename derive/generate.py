@@ -129,7 +129,7 @@ def render(n):
              "vtolgen_generated.h": header_text(fns, n)}
     for f in fns:
         files[f.name + ".c"] = source_text(f)
-    files["manifest.json"] = json.dumps(manifest(fns, n, sorted(files)), indent=1) + "\n"
+    files["manifest.json"] = json.dumps(manifest(fns, n, sorted([*files, "manifest.json"])), indent=1) + "\n"
     return files
 
 
