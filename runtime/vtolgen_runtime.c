@@ -1,0 +1,399 @@
+/* vtolgen_runtime.c — the controller object around generated/: parameter validation (the
+ * paper's requirements), step guards, the discrete adaptation (Euler + radial clip).
+ * The behaviour is specified in vtolgen_runtime.h; this file only implements it.
+ * C99, no dynamic memory, no static or global mutable state. */
+#include "vtolgen_runtime.h"
+
+#include <string.h>
+
+/* Compile-time checks (C99: a negative array size fails the build): the step reads the
+ * generated structs as flat arrays of vtg_real through memcpy, so they must be packed, and
+ * the parameter struct must be the generated config plus the three runtime fields. */
+typedef char vtolgen_rt_check_state[
+    (sizeof(vtolgen_state) == VTOLGEN_STATE_SIZE * sizeof(vtg_real)) ? 1 : -1];
+typedef char vtolgen_rt_check_reference[
+    (sizeof(vtolgen_reference) == VTOLGEN_REFERENCE_SIZE * sizeof(vtg_real)) ? 1 : -1];
+typedef char vtolgen_rt_check_estimates[
+    (sizeof(vtolgen_estimates) == VTOLGEN_ESTIMATES_SIZE * sizeof(vtg_real)
+     && VTOLGEN_ESTIMATES_SIZE == 3 * 3) ? 1 : -1];
+typedef char vtolgen_rt_check_outputs[
+    (sizeof(vtolgen_outputs) == VTOLGEN_OUTPUTS_SIZE * sizeof(vtg_real)) ? 1 : -1];
+typedef char vtolgen_rt_check_params[
+    (sizeof(vtolgen_params) == VTOLGEN_PARAMS_SIZE * sizeof(vtg_real)) ? 1 : -1];
+typedef char vtolgen_rt_check_rt_params[
+    (sizeof(vtolgen_rt_params) == VTOLGEN_RT_PARAMS_SIZE * sizeof(vtg_real)) ? 1 : -1];
+typedef char vtolgen_rt_check_quaternion[
+    (sizeof(((vtolgen_state *)0)->q) == 4 * sizeof(vtg_real)) ? 1 : -1];
+
+#define ZERO VTG_R(0.0)
+#define ONE VTG_R(1.0)
+
+/* --- small helpers -------------------------------------------------------------------------- */
+
+static int finite_positive(vtg_real x) { return isfinite(x) && x > ZERO; }
+
+/* The i-th vtg_real of a packed struct (memcpy: no aliasing or bounds questions). */
+static vtg_real flat_get(const void *base, size_t i)
+{
+  vtg_real v;
+  memcpy(&v, (const unsigned char *)base + i * sizeof(vtg_real), sizeof v);
+  return v;
+}
+
+/* All n components finite and |x| <= bound. */
+static int all_within(const void *base, size_t n, vtg_real bound)
+{
+  size_t i;
+  for (i = 0; i < n; ++i) {
+    vtg_real v = flat_get(base, i);
+    if (!isfinite(v) || !(VTG_FABS(v) <= bound)) return 0;
+  }
+  return 1;
+}
+
+static int all_finite(const void *base, size_t n)
+{
+  size_t i;
+  for (i = 0; i < n; ++i)
+    if (!isfinite(flat_get(base, i))) return 0;
+  return 1;
+}
+
+/* Euclidean norm, scaled by the largest |component| so that no square overflows. NaN in,
+ * NaN out; an infinite component gives NaN (Inf/Inf), which the callers treat as non-finite. */
+static vtg_real norm3_scaled(const vtg_real v[3])
+{
+  vtg_real s = VTG_FMAX(VTG_FMAX(VTG_FABS(v[0]), VTG_FABS(v[1])), VTG_FABS(v[2]));
+  vtg_real a, b, c;
+  if (isnan(v[0]) || isnan(v[1]) || isnan(v[2])) return v[0] + v[1] + v[2];
+  if (s == ZERO) return ZERO;
+  a = v[0] / s;
+  b = v[1] / s;
+  c = v[2] / s;
+  return s * VTG_SQRT(a * a + b * b + c * c);
+}
+
+/* Symmetric (within VTOLGEN_RT_SYM_TOL) and positive definite: Cholesky of the symmetric
+ * part; every pivot must be > 0. Any non-finite entry fails. */
+static int symmetric_positive_definite(const vtg_real A[3][3])
+{
+  vtg_real amax = ZERO, s[3][3], l10, l20, l21, d0, d1, d2;
+  int i, j;
+  for (i = 0; i < 3; ++i)
+    for (j = 0; j < 3; ++j) {
+      if (!isfinite(A[i][j])) return 0;
+      amax = VTG_FMAX(amax, VTG_FABS(A[i][j]));
+    }
+  for (i = 0; i < 3; ++i)
+    for (j = 0; j < 3; ++j) {
+      if (!(VTG_FABS(A[i][j] - A[j][i]) <= VTOLGEN_RT_SYM_TOL * amax)) return 0;
+      s[i][j] = VTG_R(0.5) * (A[i][j] + A[j][i]);
+    }
+  d0 = s[0][0];
+  if (!(d0 > ZERO)) return 0;
+  d0 = VTG_SQRT(d0);
+  l10 = s[1][0] / d0;
+  l20 = s[2][0] / d0;
+  d1 = s[1][1] - l10 * l10;
+  if (!(d1 > ZERO)) return 0;
+  d1 = VTG_SQRT(d1);
+  l21 = (s[2][1] - l20 * l10) / d1;
+  d2 = s[2][2] - l20 * l20 - l21 * l21;
+  return d2 > ZERO;
+}
+
+/* (29): z(u) = (1 + u^T u)^(-1/2) u. */
+static void z_29(const vtg_real u[3], vtg_real z[3])
+{
+  vtg_real d = VTG_SQRT(ONE + (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]));
+  z[0] = u[0] / d;
+  z[1] = u[1] / d;
+  z[2] = u[2] / d;
+}
+
+/* --- parameters ------------------------------------------------------------------------------ */
+
+static vtg_real mu_d3_bar_of(const vtolgen_rt_params *prm, const vtolgen_params *par)
+{
+  const vtolgen_config *c = &prm->cfg;
+  /* k_1 z^T Gamma_v^-1 is the third row of K_p = k_1 Gamma_v^-1 (k_1 > 0 is checked first) */
+  return norm3_scaled(par->Kp[2]) + c->kv + VTG_R(2.0) * c->k_theta + c->delta_a
+         + prm->delta_rz + c->eps_alpha;
+}
+
+vtg_real vtolgen_rt_mu_d3_bar(const vtolgen_rt_params *prm)
+{
+  vtolgen_params par;
+  vtolgen_params_derive(&prm->cfg, &par);
+  return mu_d3_bar_of(prm, &par);
+}
+
+/* Every requirement of the paper, in the order of the status codes; derives par and (59). */
+static vtolgen_rt_status validate(const vtolgen_rt_params *prm, vtolgen_params *par,
+                                  vtg_real *mu_d3_bar)
+{
+  const vtolgen_config *c = &prm->cfg;
+  if (!finite_positive(c->mass)) return VTOLGEN_RT_ERR_MASS;
+  if (!finite_positive(c->gravity)) return VTOLGEN_RT_ERR_GRAVITY;
+  if (!symmetric_positive_definite(c->inertia)) return VTOLGEN_RT_ERR_INERTIA;
+  if (!finite_positive(c->k1)) return VTOLGEN_RT_ERR_K1;
+  if (!finite_positive(c->kv)) return VTOLGEN_RT_ERR_KV;
+  if (!finite_positive(c->k_theta)) return VTOLGEN_RT_ERR_K_THETA;
+  if (!symmetric_positive_definite(c->Gamma_v)) return VTOLGEN_RT_ERR_GAMMA_V;
+  if (!symmetric_positive_definite(c->K_q)) return VTOLGEN_RT_ERR_K_Q;
+  if (!symmetric_positive_definite(c->K_w)) return VTOLGEN_RT_ERR_K_W;
+  if (!finite_positive(c->gamma_q)) return VTOLGEN_RT_ERR_GAMMA_Q;
+  if (!finite_positive(c->gamma_theta1)) return VTOLGEN_RT_ERR_GAMMA_THETA1;
+  if (!finite_positive(c->gamma_theta2)) return VTOLGEN_RT_ERR_GAMMA_THETA2;
+  if (!finite_positive(c->gamma_theta3)) return VTOLGEN_RT_ERR_GAMMA_THETA3;
+  if (!finite_positive(c->delta_a) || !(c->delta_a < c->gravity)) return VTOLGEN_RT_ERR_DELTA_A;
+  if (!finite_positive(c->delta_b)) return VTOLGEN_RT_ERR_DELTA_B;
+  if (!finite_positive(c->eps_alpha)) return VTOLGEN_RT_ERR_EPS_ALPHA;
+  if (!finite_positive(c->delta_alpha)) return VTOLGEN_RT_ERR_DELTA_ALPHA;
+  if (!isfinite(prm->delta_r) || !(prm->delta_r >= ZERO)) return VTOLGEN_RT_ERR_DELTA_R;
+  if (!isfinite(prm->delta_rz) || !(prm->delta_rz < c->gravity)) return VTOLGEN_RT_ERR_DELTA_RZ;
+  vtolgen_params_derive(c, par);
+  *mu_d3_bar = mu_d3_bar_of(prm, par);
+  if (!(*mu_d3_bar < c->gravity)) return VTOLGEN_RT_ERR_MU_D3_BAR;
+  if (!finite_positive(prm->dt_max)) return VTOLGEN_RT_ERR_DT_MAX;
+  if (!all_finite(par, VTOLGEN_PARAMS_SIZE)) return VTOLGEN_RT_ERR_DERIVED;
+  return VTOLGEN_RT_OK;
+}
+
+/* Section 4, step 3: scale v radially onto the sphere of radius rho if it is outside. */
+static void clip_to_ball(vtg_real v[3], vtg_real rho)
+{
+  vtg_real n = norm3_scaled(v);
+  if (n > rho) {  /* false for NaN: left for the caller's finiteness check */
+    vtg_real s = rho / n;
+    v[0] *= s;
+    v[1] *= s;
+    v[2] *= s;
+  }
+}
+
+static void clip_estimates(vtolgen_estimates *e, const vtg_real rho[3])
+{
+  clip_to_ball(e->theta1, rho[0]);
+  clip_to_ball(e->theta2, rho[1]);
+  clip_to_ball(e->theta3, rho[2]);
+}
+
+static void commit_params(vtolgen_rt *self, const vtolgen_rt_params *prm,
+                          const vtolgen_params *par, vtg_real mu_d3_bar)
+{
+  const vtolgen_config *c = &prm->cfg;
+  const vtg_real keep = ONE - VTOLGEN_RT_CLIP_SHRINK;
+  self->prm = *prm;
+  self->par = *par;
+  self->mu_d3_bar = mu_d3_bar;
+  self->rho[0] = (c->delta_a + c->k_theta + c->eps_alpha) * keep;
+  self->rho[1] = (c->delta_a + c->eps_alpha) * keep;
+  self->rho[2] = (c->delta_b + c->eps_alpha) * keep;
+}
+
+vtolgen_rt_status vtolgen_rt_init(vtolgen_rt *self, const vtolgen_rt_params *prm)
+{
+  vtolgen_params par;
+  vtg_real mu_bar = ZERO;
+  vtolgen_rt_status st;
+  if (!self) return VTOLGEN_RT_ERR_NULL;
+  memset(self, 0, sizeof *self);  /* all-bits-zero is +0.0 in IEEE 754 */
+  if (!prm) return VTOLGEN_RT_ERR_NULL;
+  st = validate(prm, &par, &mu_bar);
+  if (st != VTOLGEN_RT_OK) return st;
+  commit_params(self, prm, &par, mu_bar);
+  self->magic = VTOLGEN_RT_MAGIC;
+  return vtolgen_rt_reset(self);
+}
+
+vtolgen_rt_status vtolgen_rt_set_params(vtolgen_rt *self, const vtolgen_rt_params *prm)
+{
+  vtolgen_params par;
+  vtg_real mu_bar = ZERO;
+  vtolgen_rt_status st;
+  if (!self || !prm) return VTOLGEN_RT_ERR_NULL;
+  if (self->magic != VTOLGEN_RT_MAGIC) return VTOLGEN_RT_ERR_NOT_INITIALIZED;
+  st = validate(prm, &par, &mu_bar);
+  if (st != VTOLGEN_RT_OK) return st;
+  commit_params(self, prm, &par, mu_bar);
+  clip_estimates(&self->est, self->rho);
+  return VTOLGEN_RT_OK;
+}
+
+vtolgen_rt_status vtolgen_rt_reset(vtolgen_rt *self)
+{
+  int j;
+  if (!self) return VTOLGEN_RT_ERR_NULL;
+  if (self->magic != VTOLGEN_RT_MAGIC) return VTOLGEN_RT_ERR_NOT_INITIALIZED;
+  for (j = 0; j < 3; ++j) {
+    self->est.theta1[j] = ZERO;
+    self->est.theta2[j] = ZERO;
+    self->est.theta3[j] = ZERO;
+  }
+  return VTOLGEN_RT_OK;
+}
+
+vtolgen_rt_status vtolgen_rt_get_estimates(const vtolgen_rt *self, vtolgen_estimates *est)
+{
+  if (!self || !est) return VTOLGEN_RT_ERR_NULL;
+  if (self->magic != VTOLGEN_RT_MAGIC) return VTOLGEN_RT_ERR_NOT_INITIALIZED;
+  *est = self->est;
+  return VTOLGEN_RT_OK;
+}
+
+vtolgen_rt_status vtolgen_rt_set_estimates(vtolgen_rt *self, const vtolgen_estimates *est)
+{
+  vtolgen_estimates e;
+  if (!self || !est) return VTOLGEN_RT_ERR_NULL;
+  if (self->magic != VTOLGEN_RT_MAGIC) return VTOLGEN_RT_ERR_NOT_INITIALIZED;
+  if (!all_finite(est, VTOLGEN_ESTIMATES_SIZE)) return VTOLGEN_RT_ERR_ESTIMATES;
+  e = *est;
+  clip_estimates(&e, self->rho);
+  self->est = e;
+  return VTOLGEN_RT_OK;
+}
+
+/* --- the step -------------------------------------------------------------------------------- */
+
+/* (35): mu_d = r'' - theta1_hat - K_p z(p~) - K_v z(v~), with p~, v~ of (7)-(8). */
+static void mu_d_35(const vtolgen_rt *self, const vtolgen_state *x, const vtolgen_reference *ref,
+                    vtg_real mu_d[3])
+{
+  vtg_real pt[3], vt[3], zp[3], zv[3];
+  int i;
+  for (i = 0; i < 3; ++i) {
+    pt[i] = x->p[i] - ref->r[i];
+    vt[i] = x->v[i] - ref->r_d1[i];
+  }
+  z_29(pt, zp);
+  z_29(vt, zv);
+  for (i = 0; i < 3; ++i)
+    mu_d[i] = ref->r_d2[i] - self->est.theta1[i]
+              - (self->par.Kp[i][0] * zp[0] + self->par.Kp[i][1] * zp[1] + self->par.Kp[i][2] * zp[2])
+              - self->par.Kv * zv[i];
+}
+
+vtolgen_rt_status vtolgen_rt_mu_d_35(const vtolgen_rt *self, const vtolgen_state *state,
+                                     const vtolgen_reference *setpoint, vtg_real mu_d[3])
+{
+  if (!self || !state || !setpoint || !mu_d) return VTOLGEN_RT_ERR_NULL;
+  if (self->magic != VTOLGEN_RT_MAGIC) return VTOLGEN_RT_ERR_NOT_INITIALIZED;
+  mu_d_35(self, state, setpoint, mu_d);
+  return VTOLGEN_RT_OK;
+}
+
+/* Section 5: the output of every failed step (self NULL or not initialized: no m, g). */
+static vtolgen_rt_status fallback(const vtolgen_rt *self, vtolgen_outputs *out,
+                                  vtolgen_rt_status st)
+{
+  vtg_real g = ZERO, m = ZERO;
+  if (!out) return st;
+  if (self && self->magic == VTOLGEN_RT_MAGIC) {
+    g = self->prm.cfg.gravity;
+    m = self->prm.cfg.mass;
+  }
+  memset(out, 0, sizeof *out);  /* all-bits-zero is +0.0 in IEEE 754 */
+  out->u_t = g;
+  out->thrust = m * g;
+  out->c1 = VTG_R(2.0) * g;
+  out->q_d[0] = ONE;
+  out->q_tilde[0] = ONE;
+  return st;
+}
+
+vtolgen_rt_status vtolgen_rt_step(vtolgen_rt *self, const vtolgen_state *state,
+                                  const vtolgen_reference *setpoint, vtg_real dt,
+                                  vtolgen_outputs *out)
+{
+  vtg_real qn, mu_d[3], u_t, c1, tol_g;
+  int j;
+  if (!self || !state || !setpoint || !out) return fallback(self, out, VTOLGEN_RT_ERR_NULL);
+  if (self->magic != VTOLGEN_RT_MAGIC)
+    return fallback(self, out, VTOLGEN_RT_ERR_NOT_INITIALIZED);
+  if (!(dt > ZERO) || !(dt <= self->prm.dt_max)) return fallback(self, out, VTOLGEN_RT_ERR_DT);
+  if (!all_within(state, VTOLGEN_STATE_SIZE, VTOLGEN_RT_INPUT_MAX))
+    return fallback(self, out, VTOLGEN_RT_ERR_STATE);
+  if (!all_within(setpoint, VTOLGEN_REFERENCE_SIZE, VTOLGEN_RT_INPUT_MAX))
+    return fallback(self, out, VTOLGEN_RT_ERR_SETPOINT);
+
+  /* the quaternion: |q_i| <= 1e6 here, so the sum of squares cannot overflow */
+  self->x = *state;
+  qn = VTG_SQRT(self->x.q[0] * self->x.q[0] + self->x.q[1] * self->x.q[1]
+                + self->x.q[2] * self->x.q[2] + self->x.q[3] * self->x.q[3]);
+  if (!(VTG_FABS(qn - ONE) <= VTOLGEN_RT_QUAT_TOL))
+    return fallback(self, out, VTOLGEN_RT_ERR_QUAT_NORM);
+  for (j = 0; j < 4; ++j) self->x.q[j] /= qn;  /* qn >= 1 - 1e-3 */
+
+  /* the extraction singularity (13), before the generated code divides by u_t and c_1 */
+  tol_g = VTOLGEN_RT_SINGULAR_TOL * self->prm.cfg.gravity;
+  mu_d_35(self, &self->x, setpoint, mu_d);
+  {
+    vtg_real e[3];
+    e[0] = -mu_d[0];
+    e[1] = -mu_d[1];
+    e[2] = self->prm.cfg.gravity - mu_d[2];
+    u_t = norm3_scaled(e);                      /* (14) */
+  }
+  c1 = u_t + self->prm.cfg.gravity - mu_d[2];   /* (19) */
+  if (!(u_t > tol_g) || !(c1 > tol_g)) return fallback(self, out, VTOLGEN_RT_ERR_SINGULAR);
+
+  vtolgen_controller(&self->x, &self->est, setpoint, &self->par, &self->out);
+  if (!all_finite(&self->out, VTOLGEN_OUTPUTS_SIZE)) return fallback(self, out, VTOLGEN_RT_ERR_OUTPUT);
+  if (!(self->out.u_t > tol_g) || !(self->out.c1 > tol_g))
+    return fallback(self, out, VTOLGEN_RT_ERR_SINGULAR);
+
+  /* section 4: explicit Euler, then the radial clip */
+  for (j = 0; j < 3; ++j) {
+    self->next.theta1[j] = self->est.theta1[j] + dt * self->out.theta1_dot[j];
+    self->next.theta2[j] = self->est.theta2[j] + dt * self->out.theta2_dot[j];
+    self->next.theta3[j] = self->est.theta3[j] + dt * self->out.theta3_dot[j];
+  }
+  clip_estimates(&self->next, self->rho);
+  if (!all_finite(&self->next, VTOLGEN_ESTIMATES_SIZE)) return fallback(self, out, VTOLGEN_RT_ERR_OUTPUT);
+
+  self->est = self->next;
+  *out = self->out;
+  return VTOLGEN_RT_OK;
+}
+
+const char *vtolgen_rt_status_name(int status)
+{
+  switch (status) {
+  case VTOLGEN_RT_OK: return "OK";
+  case VTOLGEN_RT_ERR_NULL: return "ERR_NULL";
+  case VTOLGEN_RT_ERR_MASS: return "ERR_MASS";
+  case VTOLGEN_RT_ERR_GRAVITY: return "ERR_GRAVITY";
+  case VTOLGEN_RT_ERR_INERTIA: return "ERR_INERTIA";
+  case VTOLGEN_RT_ERR_K1: return "ERR_K1";
+  case VTOLGEN_RT_ERR_KV: return "ERR_KV";
+  case VTOLGEN_RT_ERR_K_THETA: return "ERR_K_THETA";
+  case VTOLGEN_RT_ERR_GAMMA_V: return "ERR_GAMMA_V";
+  case VTOLGEN_RT_ERR_K_Q: return "ERR_K_Q";
+  case VTOLGEN_RT_ERR_K_W: return "ERR_K_W";
+  case VTOLGEN_RT_ERR_GAMMA_Q: return "ERR_GAMMA_Q";
+  case VTOLGEN_RT_ERR_GAMMA_THETA1: return "ERR_GAMMA_THETA1";
+  case VTOLGEN_RT_ERR_GAMMA_THETA2: return "ERR_GAMMA_THETA2";
+  case VTOLGEN_RT_ERR_GAMMA_THETA3: return "ERR_GAMMA_THETA3";
+  case VTOLGEN_RT_ERR_DELTA_A: return "ERR_DELTA_A";
+  case VTOLGEN_RT_ERR_DELTA_B: return "ERR_DELTA_B";
+  case VTOLGEN_RT_ERR_EPS_ALPHA: return "ERR_EPS_ALPHA";
+  case VTOLGEN_RT_ERR_DELTA_ALPHA: return "ERR_DELTA_ALPHA";
+  case VTOLGEN_RT_ERR_DELTA_R: return "ERR_DELTA_R";
+  case VTOLGEN_RT_ERR_DELTA_RZ: return "ERR_DELTA_RZ";
+  case VTOLGEN_RT_ERR_MU_D3_BAR: return "ERR_MU_D3_BAR";
+  case VTOLGEN_RT_ERR_DT_MAX: return "ERR_DT_MAX";
+  case VTOLGEN_RT_ERR_DERIVED: return "ERR_DERIVED";
+  case VTOLGEN_RT_ERR_NOT_INITIALIZED: return "ERR_NOT_INITIALIZED";
+  case VTOLGEN_RT_ERR_DT: return "ERR_DT";
+  case VTOLGEN_RT_ERR_STATE: return "ERR_STATE";
+  case VTOLGEN_RT_ERR_SETPOINT: return "ERR_SETPOINT";
+  case VTOLGEN_RT_ERR_QUAT_NORM: return "ERR_QUAT_NORM";
+  case VTOLGEN_RT_ERR_SINGULAR: return "ERR_SINGULAR";
+  case VTOLGEN_RT_ERR_OUTPUT: return "ERR_OUTPUT";
+  case VTOLGEN_RT_ERR_ESTIMATES: return "ERR_ESTIMATES";
+  default: return "UNKNOWN";
+  }
+}
+
+size_t vtolgen_rt_sizeof(void) { return sizeof(vtolgen_rt); }

@@ -1,0 +1,260 @@
+/* vtolgen_runtime.h — the controller object a flight stack owns and calls at a fixed rate.
+ *
+ * Hand-written C99 around generated/ (vtolgen_params_derive, vtolgen_controller): the adaptive
+ * position-tracking controller of Roberts & Tayebi ("Adaptive position tracking of VTOL UAVs",
+ * IEEE T-RO 27(1), 2011). This header is the whole integration guide.
+ *
+ * ------------------------------------------------------------------------------------------
+ * 1. Usage
+ *
+ *     vtolgen_rt ctl;                          // one per vehicle; no malloc, no globals
+ *     vtolgen_rt_params prm = {...};           // vehicle, gains, projection, bounds, dt_max
+ *     if (vtolgen_rt_init(&ctl, &prm) != VTOLGEN_RT_OK) { ... vtolgen_rt_status_name(st) ... }
+ *     every control period:
+ *         st = vtolgen_rt_step(&ctl, &state, &setpoint, dt, &out);
+ *         st == VTOLGEN_RT_OK: apply out.thrust (N) and out.torque (N m);
+ *         otherwise: out holds the defined fallback (section 5); use your failsafe.
+ *
+ *   Any number of vtolgen_rt objects may live side by side (they share nothing); a single
+ *   object is not thread-safe (one caller at a time). vtolgen_rt_step performs no I/O and no
+ *   allocation; its run time is bounded and independent of the data (no loops over data).
+ *
+ * ------------------------------------------------------------------------------------------
+ * 2. Units and frames (the paper's conventions, which are PX4's)
+ *
+ *   SI units: m, m/s, rad/s, kg, kg m^2, N, N m, s.
+ *   World (inertial) frame: NED (x north, y east, z DOWN); gravity is +g along world z.
+ *   Body frame: FRD (x forward, y right, z down).
+ *   Attitude: unit quaternion Q = (q0, q1, q2, q3), SCALAR FIRST, rotating body FRD -> world
+ *   NED: a body vector b has world coordinates Q (0,b) Q^-1 = R^T b, with
+ *   R = I + 2 S(q)^2 - 2 q0 S(q) the world->body matrix of the paper. This is PX4's
+ *   vehicle_attitude.q as is.
+ *   Angular velocity omega: body FRD, rad/s (PX4 vehicle_angular_velocity.xyz).
+ *   Outputs: thrust T = m u_t >= 0 in N along -body z (upwards for a level vehicle; PX4's
+ *   normalized thrust is -T / T_max along body z); torque u in N m about the body FRD axes.
+ *   ENU world / FLU body / scalar-last quaternions (ROS, rotorpy, Crazyflie): see
+ *   vtolgen_frames.h, a tested adapter (state in, thrust/torque out).
+ *
+ * ------------------------------------------------------------------------------------------
+ * 3. Inputs of a step
+ *
+ *   state    vtolgen_state (generated/vtolgen_generated.h): p (m), v (m/s) world NED,
+ *            q body->world scalar first, omega (rad/s) body FRD.
+ *   setpoint vtolgen_reference: r, r', r'', r''', r'''' world NED (a minimum-snap planner or
+ *            any C^4 trajectory generator). Assumption 1 of the paper: ||r''|| <= delta_r and
+ *            r''_z < delta_rz < g (a reference that accelerates downwards at >= g is not
+ *            trackable with thrust >= 0). The step does not reject a reference outside these
+ *            bounds (it still computes the control), but the paper's guarantee, and the
+ *            a-priori distance to the singularity of section 6, are then lost.
+ *   dt       the time in s since the previous step (the period of the loop), 0 < dt <= dt_max.
+ *            It is the step of the discrete adaptation (section 4); the control itself is
+ *            static in the state. Call rate: the loop rate of the attitude controller
+ *            (250 Hz - 1 kHz on PX4-class hardware); dt_max (a parameter) bounds the step.
+ *
+ * ------------------------------------------------------------------------------------------
+ * 4. The estimates and their discrete adaptation (reproduced exactly by verify/ in Python)
+ *
+ *   The controller is dynamic: its state is the three estimates theta1_hat, theta2_hat
+ *   (estimates of theta_a = F_d / m, m/s^2, world NED) and theta3_hat (theta_b = eps_M F_d,
+ *   N m). vtolgen_rt_init and vtolgen_rt_reset set them to 0. A successful step k:
+ *     1. evaluates the generated chain (7)-(70) at (state_k, theta_hat_k, setpoint_k):
+ *        outputs u_t, T, u and the rates theta_i_dot of (51), (69), (70) (these outputs
+ *        use theta_hat_k, the estimates BEFORE the update);
+ *     2. explicit Euler with zero-order hold: c_i = theta_i_hat_k + dt * theta_i_dot;
+ *     3. radial clip: with rho_i = (delta_i + eps_alpha) * (1 - VTOLGEN_RT_CLIP_SHRINK),
+ *        delta_1 = delta_a + k_theta, delta_2 = delta_a, delta_3 = delta_b:
+ *        theta_i_hat_{k+1} = c_i                   if ||c_i|| <= rho_i,
+ *                            c_i * (rho_i/||c_i||) otherwise.
+ *        (||.|| is computed scaled by max|c_ij| so it cannot overflow.)
+ *   Why: explicit Euler is what a fixed-rate loop does and costs one multiply-add per
+ *   component; the smooth projection (22)-(26) keeps ||theta_hat|| < delta + eps_alpha only in
+ *   continuous time, and one Euler step with a large dt * theta_dot can leave that ball. The
+ *   clip restores, in discrete time, the property the proof uses (||theta1_hat|| <
+ *   delta_a + k_theta + eps_alpha, hence the bound (59) on mu_d3 and u_t >= g - mu_d3_bar > 0).
+ *   The shrink factor (8 machine epsilons) makes the stored, rounded value satisfy
+ *   ||theta_i_hat|| <= delta_i + eps_alpha even after rounding; it changes nothing else.
+ *   A step that returns an error leaves the estimates untouched.
+ *
+ * ------------------------------------------------------------------------------------------
+ * 5. Status codes and what happens on bad input
+ *
+ *   Every function returns a vtolgen_rt_status; vtolgen_rt_status_name() gives its name.
+ *   vtolgen_rt_init / vtolgen_rt_set_params validate every parameter, in the order of the
+ *   codes below, and return the code of the FIRST violated requirement (each code names one
+ *   parameter). On failure, init leaves the object unusable (step returns
+ *   VTOLGEN_RT_ERR_NOT_INITIALIZED); set_params leaves the previous parameters in force.
+ *
+ *   vtolgen_rt_step checks, in this order, and on the first failure returns its code:
+ *     ERR_NULL             a NULL pointer (out is written if it is not NULL)
+ *     ERR_NOT_INITIALIZED  init never succeeded on this object
+ *     ERR_DT               dt not finite, dt <= 0 or dt > dt_max
+ *     ERR_STATE            a state component non-finite or |x| > VTOLGEN_RT_INPUT_MAX
+ *     ERR_SETPOINT         a setpoint component non-finite or |x| > VTOLGEN_RT_INPUT_MAX
+ *     ERR_QUAT_NORM        | ||q|| - 1 | > VTOLGEN_RT_QUAT_TOL (within it q is normalized)
+ *     ERR_SINGULAR         the extraction singularity (13): u_t <= VTOLGEN_RT_SINGULAR_TOL*g
+ *                          or c_1 <= VTOLGEN_RT_SINGULAR_TOL*g (section 6); checked on mu_d
+ *                          (35) BEFORE the generated code divides by u_t and c_1, and again
+ *                          on the generated u_t and c_1
+ *     ERR_OUTPUT           a generated output, or an updated estimate, is not finite
+ *   On every error the estimates are untouched and *out is the defined fallback:
+ *     mu_d = 0, u_t = g, thrust = m g (hover thrust; 0 and 0 if not initialized),
+ *     c1 = 2 g, q_d = q_tilde = (1, 0, 0, 0), and every other output (torque, the three
+ *     estimate rates, omega_d) = 0.
+ *   That is the extraction (14)-(16) of mu_d = 0: zero torque and hover thrust. It is a
+ *   well-defined number for a logger, not a recovery strategy: on an error status a flight
+ *   stack should run its own failsafe. No output of a step is ever NaN or Inf.
+ *
+ * ------------------------------------------------------------------------------------------
+ * 6. The extraction singularity
+ *
+ *   (14)-(16) extract u_t and Q_d from mu_d; they divide by u_t = ||g z - mu_d|| and by
+ *   c_1 = u_t + g - mu_d3 (19), which vanish on the set L of (13): mu_d = (0, 0, mu_d3 >= g).
+ *   With the parameters init accepts (mu_d3_bar < g, (59)) and a reference inside
+ *   Assumption 1, u_t >= g - mu_d3_bar and c_1 >= 2 (g - mu_d3_bar) > 0, so the check never
+ *   fires in the paper's setting; it catches references or estimates outside it.
+ *
+ * ------------------------------------------------------------------------------------------
+ * 7. Precision
+ *
+ *   One real type, vtg_real (generated/vtolgen_real.h): double, or float when the whole
+ *   build (this library, generated/, and the code that includes this header) defines
+ *   VTOLGEN_FLOAT. The float build performs no double-precision operation (checked with
+ *   nm -u on arm-none-eabi-gcc objects for Cortex-M4F). Measured float-vs-double error of
+ *   the generated chain: <= 3e-6 norm-wise relative per output (tests/test_generated_c.py).
+ */
+#ifndef VTOLGEN_RUNTIME_H
+#define VTOLGEN_RUNTIME_H
+
+#include <float.h>
+#include <stddef.h>
+#include "vtolgen_generated.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Thresholds of the step guards (section 5). */
+#define VTOLGEN_RT_QUAT_TOL VTG_R(1e-3)     /* | ||q|| - 1 | above this: ERR_QUAT_NORM */
+#define VTOLGEN_RT_INPUT_MAX VTG_R(1e6)     /* |component| above this: ERR_STATE/SETPOINT;
+                                             * keeps (1 + |x|^2)^(3/2) of (30) finite in float */
+#ifdef VTOLGEN_FLOAT
+/* c_1 and u_t are differences of terms of size ~g: in float their absolute rounding error
+ * is ~1e-6 g, so a threshold of 1e-4 g keeps their relative error below 1% at the threshold. */
+#define VTOLGEN_RT_SINGULAR_TOL VTG_R(1e-4)
+#define VTOLGEN_RT_CLIP_SHRINK (VTG_R(8.0) * FLT_EPSILON)
+#else
+#define VTOLGEN_RT_SINGULAR_TOL VTG_R(1e-9) /* the same as `vtolgen eval` (verify/eval_cmd.py) */
+#define VTOLGEN_RT_CLIP_SHRINK (VTG_R(8.0) * DBL_EPSILON)
+#endif
+/* Relative asymmetry |A_ij - A_ji| <= VTOLGEN_RT_SYM_TOL * max|A| accepted in the matrices
+ * that must be symmetric (inertia, Gamma_v, K_q, K_w): CAD or TOML round-off, no more. */
+#define VTOLGEN_RT_SYM_TOL VTG_R(1e-6)
+
+/* Status codes. Values are stable (logs, bindings). */
+typedef enum {
+  VTOLGEN_RT_OK = 0,
+  VTOLGEN_RT_ERR_NULL = 1,              /* a NULL pointer argument */
+  /* parameters (init / set_params): the one named violates the paper's requirement */
+  VTOLGEN_RT_ERR_MASS = 10,             /* m > 0, finite */
+  VTOLGEN_RT_ERR_GRAVITY = 11,          /* g > 0, finite */
+  VTOLGEN_RT_ERR_INERTIA = 12,          /* I_b = I_b^T > 0 (Cholesky), finite */
+  VTOLGEN_RT_ERR_K1 = 13,               /* k_1 > 0 (35) */
+  VTOLGEN_RT_ERR_KV = 14,               /* k_v > 0 (35) */
+  VTOLGEN_RT_ERR_K_THETA = 15,          /* k_theta > 0 (28) */
+  VTOLGEN_RT_ERR_GAMMA_V = 16,          /* Gamma_v = Gamma_v^T > 0 (35) */
+  VTOLGEN_RT_ERR_K_Q = 17,              /* K_q = K_q^T > 0 (56) */
+  VTOLGEN_RT_ERR_K_W = 18,              /* K_w = K_w^T > 0 (68) */
+  VTOLGEN_RT_ERR_GAMMA_Q = 19,          /* gamma_q > 0 (48) */
+  VTOLGEN_RT_ERR_GAMMA_THETA1 = 20,     /* gamma_theta1 > 0 (48) */
+  VTOLGEN_RT_ERR_GAMMA_THETA2 = 21,     /* gamma_theta2 > 0 (66) */
+  VTOLGEN_RT_ERR_GAMMA_THETA3 = 22,     /* gamma_theta3 > 0 (66) */
+  VTOLGEN_RT_ERR_DELTA_A = 23,          /* 0 < delta_a < g (Assumption 2) */
+  VTOLGEN_RT_ERR_DELTA_B = 24,          /* delta_b > 0 (Assumption 2) */
+  VTOLGEN_RT_ERR_EPS_ALPHA = 25,        /* eps_alpha > 0 (26) */
+  VTOLGEN_RT_ERR_DELTA_ALPHA = 26,      /* delta_alpha > 0 (26) */
+  VTOLGEN_RT_ERR_DELTA_R = 27,          /* delta_r >= 0, finite (Assumption 1) */
+  VTOLGEN_RT_ERR_DELTA_RZ = 28,         /* delta_rz < g, finite (Assumption 1) */
+  VTOLGEN_RT_ERR_MU_D3_BAR = 29,        /* mu_d3_bar of (59) < g */
+  VTOLGEN_RT_ERR_DT_MAX = 30,           /* dt_max > 0, finite */
+  VTOLGEN_RT_ERR_DERIVED = 31,          /* a derived constant (K_p, k_alpha (24), ...) is not
+                                         * finite in vtg_real (e.g. k_alpha overflows float) */
+  /* step */
+  VTOLGEN_RT_ERR_NOT_INITIALIZED = 40,
+  VTOLGEN_RT_ERR_DT = 41,
+  VTOLGEN_RT_ERR_STATE = 42,
+  VTOLGEN_RT_ERR_SETPOINT = 43,
+  VTOLGEN_RT_ERR_QUAT_NORM = 44,
+  VTOLGEN_RT_ERR_SINGULAR = 45,
+  VTOLGEN_RT_ERR_OUTPUT = 46,
+  /* vtolgen_rt_set_estimates */
+  VTOLGEN_RT_ERR_ESTIMATES = 50         /* a non-finite estimate */
+} vtolgen_rt_status;
+
+/* Everything a user sets. cfg is the generated layout (vehicle, gains, projection
+ * constants: see vtolgen_generated.h for units); the rest is what init needs besides. */
+typedef struct {
+  vtolgen_config cfg;
+  vtg_real delta_r;   /* ||r''|| <= delta_r, m/s^2 (Assumption 1) */
+  vtg_real delta_rz;  /* r''_z < delta_rz < g, m/s^2 (Assumption 1); enters (59) */
+  vtg_real dt_max;    /* largest accepted step dt, s (e.g. 5 control periods) */
+} vtolgen_rt_params;
+#define VTOLGEN_RT_PARAMS_SIZE (VTOLGEN_CONFIG_SIZE + 3)
+
+/* The controller object. Treat the members as read-only; change them through the functions. */
+typedef struct {
+  vtolgen_rt_params prm;     /* the parameters in force */
+  vtolgen_params par;        /* derived once by vtolgen_params_derive at init/set_params */
+  vtolgen_estimates est;     /* theta1_hat, theta2_hat, theta3_hat */
+  vtg_real rho[3];           /* clip radii of section 4 */
+  vtg_real mu_d3_bar;        /* (59), m/s^2 */
+  /* work buffers of a step, sized by the generated layouts */
+  vtolgen_state x;           /* the state, quaternion normalized */
+  vtolgen_outputs out;       /* the generated outputs before they are checked */
+  vtolgen_estimates next;    /* the updated estimates before they are checked */
+  unsigned long magic;       /* VTOLGEN_RT_MAGIC once init succeeded */
+} vtolgen_rt;
+#define VTOLGEN_RT_MAGIC 0x76746f6cUL
+
+/* (59): mu_d3_bar = k_1 ||z^T Gamma_v^-1|| + k_v + 2 k_theta + delta_a + delta_rz + eps_alpha,
+ * with K_p = k_1 Gamma_v^-1 (so k_1 ||z^T Gamma_v^-1|| is the norm of the third row of K_p).
+ * Returns a non-finite value if Gamma_v is singular. */
+vtg_real vtolgen_rt_mu_d3_bar(const vtolgen_rt_params *prm);
+
+/* Validate prm (section 5), derive the constants, zero the estimates. */
+vtolgen_rt_status vtolgen_rt_init(vtolgen_rt *self, const vtolgen_rt_params *prm);
+
+/* Change parameters in flight: validate, re-derive; the estimates are kept, clipped into the
+ * new balls (section 4). On failure nothing changes. Needs a successful init first. */
+vtolgen_rt_status vtolgen_rt_set_params(vtolgen_rt *self, const vtolgen_rt_params *prm);
+
+/* Estimates to zero (e.g. on arming). */
+vtolgen_rt_status vtolgen_rt_reset(vtolgen_rt *self);
+
+/* One control period: see sections 3-6. out must not be NULL to receive the outputs. */
+vtolgen_rt_status vtolgen_rt_step(vtolgen_rt *self, const vtolgen_state *state,
+                                  const vtolgen_reference *setpoint, vtg_real dt,
+                                  vtolgen_outputs *out);
+
+/* Read the estimates (e.g. to log or persist them). */
+vtolgen_rt_status vtolgen_rt_get_estimates(const vtolgen_rt *self, vtolgen_estimates *est);
+
+/* Write the estimates (e.g. warm start): each is clipped into its ball (section 4);
+ * a non-finite component gives VTOLGEN_RT_ERR_ESTIMATES and changes nothing. */
+vtolgen_rt_status vtolgen_rt_set_estimates(vtolgen_rt *self, const vtolgen_estimates *est);
+
+/* mu_d of (35) alone, for the state and setpoint as given (q unused), with the current
+ * estimates: the step's singularity pre-check evaluates exactly this. */
+vtolgen_rt_status vtolgen_rt_mu_d_35(const vtolgen_rt *self, const vtolgen_state *state,
+                                     const vtolgen_reference *setpoint, vtg_real mu_d[3]);
+
+/* "OK", "ERR_MASS", ...; "UNKNOWN" for a value that is not a status. */
+const char *vtolgen_rt_status_name(int status);
+
+/* sizeof(vtolgen_rt), for bindings that allocate the object themselves. */
+size_t vtolgen_rt_sizeof(void);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* VTOLGEN_RUNTIME_H */

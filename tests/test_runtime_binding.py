@@ -1,0 +1,70 @@
+"""The ctypes binding of runtime/ (verify/runtime_binding.py): the C step equals the generated
+chain (CBackend), its estimate update equals the documented scheme (euler_clip), bad input
+gives the defined fallback, and init rejections surface as RuntimeInitError."""
+import numpy as np
+import pytest
+
+from vtolgen.verify.runtime_binding import (STEP_OUTPUTS, Runtime, RuntimeInitError, clip_radii,
+                                            estimate_rates, euler_clip)
+from vtolgen.verify.states import random_cases
+
+DT = 0.01
+
+
+def normalized_like_c(x, dtype):
+    """The state with q / ||q|| evaluated as the C step does (same order, same precision)."""
+    x = np.asarray(x, dtype=dtype).copy()
+    q = x[6:10]
+    qn = np.sqrt(((q[0] * q[0] + q[1] * q[1]) + q[2] * q[2]) + q[3] * q[3])
+    x[6:10] = q / qn
+    return x
+
+
+@pytest.mark.parametrize("precision", ["double", "float"])
+def test_step_equals_generated_chain_and_documented_update(cfg, precision):
+    from vtolgen.verify.backends import make_backend
+    gen = make_backend(cfg, "c", precision)
+    ctl = Runtime(cfg, precision, dt_max=0.05)
+    rho = clip_radii(cfg, ctl.dtype)
+    for x, est, ref in random_cases(cfg, 50, seed=11):
+        ctl.estimates = est
+        e0 = ctl.estimates
+        st, out = ctl.step(x, ref, DT)
+        assert st == "OK"
+        # the same generated code, on the same (rounded) inputs: identical outputs
+        np.testing.assert_array_equal(out, gen.step(normalized_like_c(x, ctl.dtype), e0, ref))
+        # float: the C rounds each operation to float, numpy in double: one rounding per
+        # component and two per clip (documented scheme, not a widened tolerance)
+        tol = 0 if precision == "double" else 4 * np.finfo(np.float32).eps * np.max(rho)
+        np.testing.assert_allclose(ctl.estimates, euler_clip(e0, estimate_rates(out), DT, rho),
+                                   rtol=0, atol=tol)
+
+
+def test_error_status_gives_fallback_and_keeps_estimates(cfg):
+    ctl = Runtime(cfg, "double", dt_max=0.05)
+    x, est, ref = random_cases(cfg, 1, seed=2)[0]
+    ctl.estimates = est
+    before = ctl.estimates
+    st, out = ctl.step(x, ref, 0.06)
+    assert st == "ERR_DT"
+    o = Runtime.unpack(out)
+    assert o["thrust"] == cfg.values["mass"] * cfg.values["gravity"]
+    assert np.all(o["torque"] == 0) and np.all(np.isfinite(out))
+    np.testing.assert_array_equal(ctl.estimates, before)
+
+
+def test_init_rejection_names_the_parameter(cfg):
+    with pytest.raises(RuntimeInitError) as e:
+        Runtime(cfg.replace(delta_a=cfg.values["gravity"]), "double")
+    assert e.value.status == "ERR_DELTA_A"
+
+
+def test_mu_d_precheck_equals_generated_mu_d(cfg):
+    ctl = Runtime(cfg, "double")
+    o = STEP_OUTPUTS.offsets["mu_d"]
+    for x, est, ref in random_cases(cfg, 30, seed=5):
+        ctl.estimates = est
+        mu = ctl.mu_d(x, ref)
+        _, out = ctl.step(x, ref, DT)
+        # same formula (35), written by hand vs emitted by CasADi: rounding-level agreement
+        np.testing.assert_allclose(mu, out[o:o + 3], rtol=0, atol=1e-13 * (1 + np.abs(mu).max()))
