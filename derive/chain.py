@@ -40,26 +40,33 @@ REFERENCE = Layout("reference", [
     Field("r_d3", V3, "r''', m/s^3"), Field("r_d4", V3, "r'''', m/s^4"),
 ], "reference trajectory and its first four derivatives, inertial (NED)")
 
-OUTPUTS = Layout("outputs", [
+STEP_OUTPUTS = Layout("outputs", [
     Field("u_t", (), "u_t = T / m, m/s^2 (14)"),
     Field("thrust", (), "T = m u_t, N, along -body z"),
     Field("torque", V3, "u, N m, body axes (68)"),
     Field("theta1_dot", V3, "(51)"), Field("theta2_dot", V3, "(69)"), Field("theta3_dot", V3, "(70)"),
     Field("q_d", (4,), "Q_d (15)-(16)"),
     Field("omega_d", V3, "Omega_d (56), rad/s"),
-    Field("f_omega_d", V3, "f_Omega_d of (65)"),
-    Field("g_omega_d", M3, "g_Omega_d of (65)"),
     Field("mu_d", V3, "mu_d (35), m/s^2"),
     Field("q_tilde", (4,), "Q~ (20)"),
     Field("c1", (), "c_1 = u_t + g - mu_d3 of (19); 0 on the extraction singularity (13)"),
-], "controller outputs and the internal signals worth logging")
+], "what one controller step computes")
+
+SIGNALS = Layout("signals", [
+    Field("f_omega_d", V3, "f_Omega_d of (65)"),
+    Field("g_omega_d", M3, "g_Omega_d of (65)"),
+], "the split (65) of Omega_d', for logging and verification (not needed by a step)")
+
+# Python-side union of both, in this order: what `vtolgen eval` and the backends return.
+OUTPUTS = Layout("all_outputs", STEP_OUTPUTS.fields[:8] + SIGNALS.fields + STEP_OUTPUTS.fields[8:],
+                 "step outputs and signals")
 
 
 # --- saturations (29)-(30) -----------------------------------------------------------------
 
 def z_29(u):
     """(29): z(u) = (1 + u^T u)^(-1/2) u."""
-    return u / ca.sqrt(1 + ca.dot(u, u))
+    return u * (1 / ca.sqrt(1 + ca.dot(u, u)))
 
 
 def phi_30(u):
@@ -67,6 +74,13 @@ def phi_30(u):
     s = 1 + ca.dot(u, u)
     Su = S(u)
     return (ca.DM.eye(3) - Su @ Su) / (s * ca.sqrt(s))
+
+
+def phi_30_times(u, w):
+    """phi(u) w without forming phi: ((1 + u^T u) w - u (u^T w)) (1 + u^T u)^(-3/2),
+    since I - S(u)^2 = (1 + u^T u) I - u u^T."""
+    s = 1 + ca.dot(u, u)
+    return (s * w - u * ca.dot(u, w)) * (1 / (s * ca.sqrt(s)))
 
 
 # --- translational design ------------------------------------------------------------------
@@ -99,15 +113,23 @@ def Q_d_15_16(mu_d, u_t, c1):
     return ca.vertcat(qd0, qd)
 
 
-def Phi_19(mu_d, u_t, c1):
-    """(19): beta = Phi(mu_d) mu_d' (Lemma 2)."""
+def Psi_19(mu_d, u_t, c1):
+    """The matrix part Psi of (19): Phi(mu_d) = gamma_Phi Psi(mu_d), gamma_Phi = (u_t^2 c_1)^-1."""
     m1, m2 = mu_d[0], mu_d[1]
-    Psi = ca.vertcat(
+    return ca.vertcat(
         ca.horzcat(-m1 * m2, -m2 * m2 + u_t * c1, m2 * c1),
         ca.horzcat(m1 * m1 - u_t * c1, m1 * m2, -m1 * c1),
         ca.horzcat(m2 * u_t, -m1 * u_t, 0),
     )
-    return Psi / (u_t * u_t * c1)
+
+
+def gamma_Phi_19(u_t, c1):
+    return 1 / (u_t * u_t * c1)
+
+
+def Phi_19(mu_d, u_t, c1):
+    """(19): beta = Phi(mu_d) mu_d' (Lemma 2)."""
+    return Psi_19(mu_d, u_t, c1) * gamma_Phi_19(u_t, c1)
 
 
 def Q_tilde_20(Q_d, Q):
@@ -130,11 +152,11 @@ def f_v1_37(p_t, v_t, mu_t, P):
     return -P["Kp"] @ z_29(p_t) - P["kv"] * z_29(v_t) + mu_t
 
 
-def tau2_50(v_t, f_v1, Phi, q_t, P):
-    """(50): tau2 = -(k_theta/g_th1) phi(v~) f_v1 + Gamma_v v~ + gamma_q phi(v~) K_v Phi^T q~."""
-    ph = phi_30(v_t)
-    return (-P["kth_over_gth1"] * (ph @ f_v1) + P["Gv"] @ v_t
-            + P["gq"] * P["Kv"] * (ph @ (Phi.T @ q_t)))
+def tau2_50(v_t, f_v1, PhiT_q, P):
+    """(50): tau2 = -(k_theta/g_th1) phi(v~) f_v1 + Gamma_v v~ + gamma_q phi(v~) K_v Phi^T q~
+    (evaluated as phi(v~) (-(k_theta/g_th1) f_v1 + gamma_q K_v Phi^T q~) + Gamma_v v~)."""
+    return (phi_30_times(v_t, -P["kth_over_gth1"] * f_v1 + P["gq_Kv"] * PhiT_q)
+            + P["Gv"] @ v_t)
 
 
 def theta1_dot_51(theta1, tau2, P, n):
@@ -146,29 +168,30 @@ def theta1_dot_51(theta1, tau2, P, n):
 def h_beta1_52(ref, p_t, v_t, alpha1, P):
     """(52), reconstructed: h_beta1 = r''' - g_th1 Gamma_v v~ - g_th1 alpha1
     - K_p phi(p~) v~ + k_v phi(v~) K_p z(p~)."""
-    return (ref["r_d3"] - P["gth1"] * (P["Gv"] @ v_t) - P["gth1"] * alpha1
-            - P["Kp"] @ (phi_30(p_t) @ v_t) + P["kv"] * (phi_30(v_t) @ (P["Kp"] @ z_29(p_t))))
+    return (ref["r_d3"] - P["gth1_Gv"] @ v_t - P["gth1"] * alpha1
+            - P["Kp"] @ phi_30_times(p_t, v_t) + P["kv"] * phi_30_times(v_t, P["Kp"] @ z_29(p_t)))
 
 
-def Omega_d_56(Phi, h_beta1, u_t, q_bar, R, v_t, q_t, P):
+def Omega_d_56(Phi_h_beta1, u_t, q_bar, R, v_t, q_t, P):
     """(56): Omega_d = Phi h_beta1 + (2 u_t / gamma_q) S(q_bar) R Gamma_v v~ - K_q q~."""
-    return (Phi @ h_beta1 + P["two_over_gq"] * u_t * (S(q_bar) @ (R @ (P["Gv"] @ v_t)))
+    return (Phi_h_beta1 + (P["two_over_gq"] * u_t) * ca.cross(q_bar, R @ (P["Gv"] @ v_t))
             - P["Kq"] @ q_t)
 
 
 # --- rotational design ---------------------------------------------------------------------
 
-def torque_68(q_t, Omega, R, theta2, theta3, f_Od, g_Od, Omega_t, P):
-    """(68): u = -g_q q~ + S(Omega) I_b Omega - S(z_hat) R theta3 + I_b f_Od + I_b g_Od theta2
-    - K_w Omega~."""
+def torque_68(q_t, Omega, R, theta3, Omega_d_dot_hat, Omega_t, P):
+    """(68): u = -g_q q~ + S(Omega) I_b Omega - S(z_hat) R theta3 + I_b (f_Od + g_Od theta2)
+    - K_w Omega~, with Omega_d_dot_hat = f_Od + g_Od theta2_hat given."""
     Ib = P["Ib"]
     return (-P["gq"] * q_t + ca.cross(Omega, Ib @ Omega) - ca.cross(Z_HAT, R @ theta3)
-            + Ib @ (f_Od + g_Od @ theta2) - P["Kw"] @ Omega_t)
+            + Ib @ Omega_d_dot_hat - P["Kw"] @ Omega_t)
 
 
-def theta2_dot_69(theta2, g_Od, Omega_t, P, n):
-    """(69): theta2_hat' = g_th2 (tau + alpha(theta2_hat, delta_a, tau)), tau = -g_Od^T I_b Omega~."""
-    tau = -(g_Od.T @ (P["Ib"] @ Omega_t))
+def theta2_dot_69(theta2, gT_Ib_Omega_t, P, n):
+    """(69): theta2_hat' = g_th2 (tau + alpha(theta2_hat, delta_a, tau)), tau = -g_Od^T I_b Omega~
+    (the product g_Od^T I_b Omega~ given)."""
+    tau = -gT_Ib_Omega_t
     return P["gth2"] * (tau + alpha_23(theta2, P["d2_sq"], tau, P["ka2"], P["dal_sq"], n))
 
 
@@ -188,7 +211,9 @@ def virtual_controls(x, est, ref, P, n):
     s["u_t"] = thrust_14(s["mu_d"], P["g"])
     s["c1"] = c1_19(s["u_t"], s["mu_d"], P["g"])
     s["Q_d"] = Q_d_15_16(s["mu_d"], s["u_t"], s["c1"])
-    s["Phi"] = Phi_19(s["mu_d"], s["u_t"], s["c1"])
+    s["Psi"] = Psi_19(s["mu_d"], s["u_t"], s["c1"])
+    s["gamma_Phi"] = gamma_Phi_19(s["u_t"], s["c1"])
+    s["Phi"] = s["Psi"] * s["gamma_Phi"]
     s["R"] = rot_R(x["q"])
     s["Q_t"] = Q_tilde_20(s["Q_d"], x["q"])
     s["q_t"] = s["Q_t"][1:4]
@@ -196,11 +221,11 @@ def virtual_controls(x, est, ref, P, n):
     s["mu"] = mu_9(s["u_t"], s["R"], P["g"])
     s["mu_t"] = s["mu"] - s["mu_d"]  # (10)
     s["f_v1"] = f_v1_37(s["p_t"], s["v_t"], s["mu_t"], P)
-    s["tau2"] = tau2_50(s["v_t"], s["f_v1"], s["Phi"], s["q_t"], P)
+    s["tau2"] = tau2_50(s["v_t"], s["f_v1"], s["gamma_Phi"] * (s["Psi"].T @ s["q_t"]), P)
     s["theta1_dot"], s["alpha1"] = theta1_dot_51(est["theta1"], s["tau2"], P, n)
     s["h_beta1"] = h_beta1_52(ref, s["p_t"], s["v_t"], s["alpha1"], P)
-    s["Omega_d"] = Omega_d_56(s["Phi"], s["h_beta1"], s["u_t"], s["q_bar"], s["R"], s["v_t"],
-                              s["q_t"], P)
+    s["Omega_d"] = Omega_d_56(s["gamma_Phi"] * (s["Psi"] @ s["h_beta1"]), s["u_t"], s["q_bar"],
+                              s["R"], s["v_t"], s["q_t"], P)
     return s
 
 
@@ -216,11 +241,9 @@ def design_model_rates(x, est, ref, s, theta_a):
 
 
 def time_derivative(expr, flats, rates):
-    """d/dt expr = sum_k (d expr / d flat_k) rate_k, one forward sweep (jtimes) per group."""
-    total = 0
-    for flat, rate in zip(flats, rates):
-        total = total + ca.jtimes(expr, flat, rate)
-    return total
+    """d/dt expr = (d expr / d (flat_1, flat_2, ...)) (rate_1, rate_2, ...): one forward
+    sweep (jtimes) over all groups at once."""
+    return ca.jtimes(expr, ca.vertcat(*flats), ca.vertcat(*rates))
 
 
 def Omega_d_dot_65(x_flat, est_flat, ref_flat, x, est, ref, s):
@@ -240,7 +263,17 @@ def Omega_d_dot_65(x_flat, est_flat, ref_flat, x, est, ref, s):
 
 
 def build_chain(n):
-    """The whole chain on fresh symbols. Returns (inputs, signals, outputs dict)."""
+    """The whole chain on fresh symbols. Returns (inputs, signals, outputs dict).
+
+    Two equivalent evaluations of what (65) feeds into (68)-(69) are built:
+      - explicit: f_Od and g_Od formed, then f_Od + g_Od theta2_hat and g_Od^T I_b Omega~
+        (signals["torque_explicit"], signals["theta2_dot_explicit"]; used for the logged split);
+      - step: Omega_d' along the design model with theta_a := theta2_hat (one forward sweep,
+        exactly f_Od + g_Od theta2_hat since Omega_d' is affine in theta_a, which
+        Omega_d_dot_65 checks), and g_Od^T w as one reverse sweep of Omega_d w.r.t. v
+        (g_Od = dOmega_d/dv: theta_a enters the design model only through v' = mu + theta_a).
+    The outputs use the step form; a test checks both forms agree.
+    """
     x_flat, x = STATE.sym("x")
     est_flat, est = ESTIMATES.sym("est")
     ref_flat, ref = REFERENCE.sym("ref")
@@ -249,9 +282,17 @@ def build_chain(n):
     f_Od, g_Od, dOd, theta_a = Omega_d_dot_65(x_flat, est_flat, ref_flat, x, est, ref, s)
     s.update(f_Od=f_Od, g_Od=g_Od, Omega_d_dot=dOd, theta_a=theta_a)
     s["Omega_t"] = x["omega"] - s["Omega_d"]  # (11)
-    s["torque"] = torque_68(s["q_t"], x["omega"], s["R"], est["theta2"], est["theta3"],
-                            f_Od, g_Od, s["Omega_t"], P)
-    s["theta2_dot"] = theta2_dot_69(est["theta2"], g_Od, s["Omega_t"], P, n)
+    Ib_Omega_t = P["Ib"] @ s["Omega_t"]
+    # step form
+    s["Omega_d_dot_hat"] = ca.substitute(dOd, theta_a, est["theta2"])
+    s["gT_Ib_Omega_t"] = ca.jtimes(s["Omega_d"], x_flat, Ib_Omega_t, True)[3:6]
+    s["torque"] = torque_68(s["q_t"], x["omega"], s["R"], est["theta3"], s["Omega_d_dot_hat"],
+                            s["Omega_t"], P)
+    s["theta2_dot"] = theta2_dot_69(est["theta2"], s["gT_Ib_Omega_t"], P, n)
+    # explicit form
+    s["torque_explicit"] = torque_68(s["q_t"], x["omega"], s["R"], est["theta3"],
+                                     f_Od + g_Od @ est["theta2"], s["Omega_t"], P)
+    s["theta2_dot_explicit"] = theta2_dot_69(est["theta2"], g_Od.T @ Ib_Omega_t, P, n)
     s["theta3_dot"] = theta3_dot_70(est["theta3"], s["R"], s["Omega_t"], P, n)
     out = {
         "u_t": s["u_t"], "thrust": P["m"] * s["u_t"], "torque": s["torque"],

@@ -36,7 +36,8 @@ CONFIG = Layout("config", [
 PARAMS = Layout("params", [
     Field("g", ()), Field("m", ()), Field("Ib", M3),
     Field("Kp", M3, "k_1 Gamma_v^-1"), Field("Gv", M3), Field("kv", ()), Field("kth", ()),
-    Field("Kv", (), "k_v + k_theta (K_v = Kv I)"),
+    Field("Kv", (), "k_v + k_theta (K_v = Kv I)"), Field("gq_Kv", (), "gamma_q K_v"),
+    Field("gth1_Gv", M3, "gamma_theta1 Gamma_v"),
     Field("Kq", M3), Field("Kw", M3),
     Field("gq", ()), Field("two_over_gq", ()),
     Field("gth1", ()), Field("gth2", ()), Field("gth3", ()), Field("kth_over_gth1", ()),
@@ -55,6 +56,7 @@ def derived_params(c, n):
         "g": c["gravity"], "m": c["mass"], "Ib": c["inertia"],
         "Kp": c["k1"] * ca.inv(c["Gamma_v"]), "Gv": c["Gamma_v"],
         "kv": c["kv"], "kth": c["k_theta"], "Kv": c["kv"] + c["k_theta"],
+        "gq_Kv": c["gamma_q"] * (c["kv"] + c["k_theta"]), "gth1_Gv": c["gamma_theta1"] * c["Gamma_v"],
         "Kq": c["K_q"], "Kw": c["K_w"],
         "gq": c["gamma_q"], "two_over_gq": 2.0 / c["gamma_q"],
         "gth1": c["gamma_theta1"], "gth2": c["gamma_theta2"], "gth3": c["gamma_theta3"],

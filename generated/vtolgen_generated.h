@@ -42,6 +42,8 @@ typedef struct {
   vtg_real kv;
   vtg_real kth;
   vtg_real Kv;  /* k_v + k_theta (K_v = Kv I) */
+  vtg_real gq_Kv;  /* gamma_q K_v */
+  vtg_real gth1_Gv[3][3];  /* gamma_theta1 Gamma_v */
   vtg_real Kq[3][3];
   vtg_real Kw[3][3];
   vtg_real gq;
@@ -58,7 +60,7 @@ typedef struct {
   vtg_real ka3;
   vtg_real dal_sq;  /* delta_alpha^2 */
 } vtolgen_params;
-#define VTOLGEN_PARAMS_SIZE 63
+#define VTOLGEN_PARAMS_SIZE 73
 typedef char vtolgen_params_is_packed[(sizeof(vtolgen_params) == VTOLGEN_PARAMS_SIZE * sizeof(vtg_real)) ? 1 : -1];
 
 /* vehicle state */
@@ -91,7 +93,7 @@ typedef struct {
 #define VTOLGEN_REFERENCE_SIZE 15
 typedef char vtolgen_reference_is_packed[(sizeof(vtolgen_reference) == VTOLGEN_REFERENCE_SIZE * sizeof(vtg_real)) ? 1 : -1];
 
-/* controller outputs and the internal signals worth logging */
+/* what one controller step computes */
 typedef struct {
   vtg_real u_t;  /* u_t = T / m, m/s^2 (14) */
   vtg_real thrust;  /* T = m u_t, N, along -body z */
@@ -101,21 +103,31 @@ typedef struct {
   vtg_real theta3_dot[3];  /* (70) */
   vtg_real q_d[4];  /* Q_d (15)-(16) */
   vtg_real omega_d[3];  /* Omega_d (56), rad/s */
-  vtg_real f_omega_d[3];  /* f_Omega_d of (65) */
-  vtg_real g_omega_d[3][3];  /* g_Omega_d of (65) */
   vtg_real mu_d[3];  /* mu_d (35), m/s^2 */
   vtg_real q_tilde[4];  /* Q~ (20) */
   vtg_real c1;  /* c_1 = u_t + g - mu_d3 of (19); 0 on the extraction singularity (13) */
 } vtolgen_outputs;
-#define VTOLGEN_OUTPUTS_SIZE 41
+#define VTOLGEN_OUTPUTS_SIZE 29
 typedef char vtolgen_outputs_is_packed[(sizeof(vtolgen_outputs) == VTOLGEN_OUTPUTS_SIZE * sizeof(vtg_real)) ? 1 : -1];
 
+/* the split (65) of Omega_d', for logging and verification (not needed by a step) */
+typedef struct {
+  vtg_real f_omega_d[3];  /* f_Omega_d of (65) */
+  vtg_real g_omega_d[3][3];  /* g_Omega_d of (65) */
+} vtolgen_signals;
+#define VTOLGEN_SIGNALS_SIZE 12
+typedef char vtolgen_signals_is_packed[(sizeof(vtolgen_signals) == VTOLGEN_SIGNALS_SIZE * sizeof(vtg_real)) ? 1 : -1];
+
 /* Derived constants from the user's config (K_p = k1 Gamma_v^-1, k_alpha (24), ...).
- * ops: add 24, div 14, mul 44, total 82 */
+ * ops: add 24, div 14, mul 54, total 92 */
 void vtolgen_params_derive(const vtolgen_config *cfg, vtolgen_params *par);
 
-/* One evaluation of the chain (7)-(70): thrust, torque, estimate rates, logged signals.
- * ops: add 1453, cmp 2, div 204, minmax 3, mul 1716, sqrt 7, total 3385 */
+/* One controller step, the chain (7)-(70): thrust, torque, estimate rates, Q_d, Omega_d.
+ * ops: add 748, cmp 2, div 109, minmax 3, mul 842, sqrt 7, total 1711 */
 void vtolgen_controller(const vtolgen_state *x, const vtolgen_estimates *est, const vtolgen_reference *ref, const vtolgen_params *par, vtolgen_outputs *out);
+
+/* The split (65) Omega_d' = f_Omega_d + g_Omega_d theta_a, for logging (not needed by a step).
+ * ops: add 889, cmp 2, div 142, minmax 1, mul 1024, sqrt 5, total 2063 */
+void vtolgen_controller_signals(const vtolgen_state *x, const vtolgen_estimates *est, const vtolgen_reference *ref, const vtolgen_params *par, vtolgen_signals *sig);
 
 #endif /* VTOLGEN_GENERATED_H */

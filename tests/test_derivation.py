@@ -224,3 +224,15 @@ def test_lemma2_Phi_is_the_derivative_map_17_19(cfg, sym, cases):
         m[2] = min(m[2], 9.0)          # stay off the singular set L of (13)
         d, l = f(m, rng.normal(size=3))
         assert np.max(np.abs(np.asarray(d))) <= 1e-12 * max(1.0, np.max(np.abs(np.asarray(l))))
+
+
+def test_step_form_equals_explicit_split(cfg, sym, cases):
+    """The step uses one forward sweep with theta_a := theta2_hat and one reverse sweep for
+    g_Od^T I_b Omega~; the explicit form builds f_Od and g_Od first. Same numbers."""
+    inputs, s, args, par = sym
+    f = fn(sym, [s["torque"] - s["torque_explicit"], s["theta2_dot"] - s["theta2_dot_explicit"],
+                 s["torque_explicit"], s["theta2_dot_explicit"]])
+    for x, est, ref in cases:
+        dt, dth, t, th = f(x, est, ref)
+        assert np.max(np.abs(dt)) <= 1e-12 * max(1.0, np.max(np.abs(t)))
+        assert np.max(np.abs(dth)) <= 1e-12 * max(1.0, np.max(np.abs(th)))

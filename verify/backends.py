@@ -19,8 +19,14 @@ from .cbuild import generated_sources, shared_library
 
 @functools.lru_cache(maxsize=4)
 def casadi_functions(n):
-    params_fn, ctrl_fn = build_functions(n)
-    return params_fn.fn, ctrl_fn.fn
+    """(params: config -> params, controller: x, est, ref, params -> flat OUTPUTS)."""
+    params_fn, ctrl_fn, sig_fn = build_functions(n)
+    x, est, ref, par = (ca.SX.sym(k, f.size1_in(i)) for i, (k, f) in
+                        enumerate(zip(("x", "est", "ref", "par"), [ctrl_fn.fn] * 4)))
+    step = chain.STEP_OUTPUTS.unflatten_sx(ctrl_fn.fn(x, est, ref, par))
+    sig = chain.SIGNALS.unflatten_sx(sig_fn.fn(x, est, ref, par))
+    both = chain.OUTPUTS.flatten_sx({**step, **sig})
+    return params_fn.fn, ca.Function("vtolgen_all_outputs", [x, est, ref, par], [both])
 
 
 class CasadiBackend:
@@ -51,18 +57,30 @@ class CBackend:
         self.dtype = np.float32 if precision == "float" else np.float64
         self.lib = ctypes.CDLL(str(shared_library(generated_sources(), precision)))
         ptr = np.ctypeslib.ndpointer(self.dtype, flags="C_CONTIGUOUS")
-        self.lib.vtolgen_controller.argtypes = [ptr] * 5
-        self.lib.vtolgen_controller.restype = None
+        for name in ("vtolgen_controller", "vtolgen_controller_signals"):
+            getattr(self.lib, name).argtypes = [ptr] * 5
+            getattr(self.lib, name).restype = None
         self.lib.vtolgen_params_derive.argtypes = [ptr] * 2
         self.lib.vtolgen_params_derive.restype = None
         self.par = np.zeros(PARAMS.size, self.dtype)
         self.lib.vtolgen_params_derive(np.ascontiguousarray(cfg.vector(), self.dtype), self.par)
-        self.out = np.zeros(chain.OUTPUTS.size, self.dtype)
+        self.out = np.zeros(chain.STEP_OUTPUTS.size, self.dtype)
+        self.sig = np.zeros(chain.SIGNALS.size, self.dtype)
 
-    def evaluate(self, x, est, ref):
+    def step(self, x, est, ref):
+        """vtolgen_controller only: the flat STEP_OUTPUTS vector (float64)."""
         c = lambda a: np.ascontiguousarray(a, self.dtype)
         self.lib.vtolgen_controller(c(x), c(est), c(ref), self.par, self.out)
         return self.out.astype(np.float64)
+
+    def evaluate(self, x, est, ref):
+        """Both generated functions: the flat OUTPUTS vector (float64)."""
+        c = lambda a: np.ascontiguousarray(a, self.dtype)
+        xs, es, rs = c(x), c(est), c(ref)
+        self.lib.vtolgen_controller(xs, es, rs, self.par, self.out)
+        self.lib.vtolgen_controller_signals(xs, es, rs, self.par, self.sig)
+        vals = {**chain.STEP_OUTPUTS.unpack(self.out), **chain.SIGNALS.unpack(self.sig)}
+        return chain.OUTPUTS.pack(vals)
 
 
 def make_backend(cfg, backend="c", precision="double"):
