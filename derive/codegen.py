@@ -86,38 +86,97 @@ class GeneratedFunction:
         return dict(sorted(counts.items()))
 
     def prototype(self):
-        args = [f"const vtolgen_{lay.name} *{a}" for a, lay, _ in self.inputs]
+        args = [f"const vtolgen_{lay.name} *VTG_RESTRICT {a}" for a, lay, _ in self.inputs]
         out_name, out_layout = self.output
-        args.append(f"vtolgen_{out_layout.name} *{out_name}")
+        args.append(f"vtolgen_{out_layout.name} *VTG_RESTRICT {out_name}")
         return f"void {self.name}({', '.join(args)})"
 
-    def body(self):
+    def ssa(self):
+        """The SX algorithm as SSA nodes: (kind, payload, args) with kind in
+        'in' (payload: C accessor), 'const' (payload: literal), 'op' (payload: op code),
+        and the outputs as (C accessor, node index)."""
         f = self.fn
-        n_w = f.sz_w()
-        lines = [self.prototype(), "{"]
-        decl = [f"w{i}" for i in range(n_w)]
-        for i in range(0, len(decl), 12):
-            lines.append("  vtg_real " + ", ".join(decl[i:i + 12]) + ";")
         in_layouts = [(a, lay) for a, lay, _ in self.inputs]
         out_name, out_layout = self.output
+        nodes, outputs, slot = [], [], {}
         for k in range(f.n_instructions()):
             op = f.instruction_id(k)
             i_in, i_out = f.instruction_input(k), f.instruction_output(k)
+            if op == ca.OP_OUTPUT:
+                outputs.append((field_accessor(out_layout, out_name, i_out[1]), slot[i_in[0]]))
+                continue
             if op == ca.OP_INPUT:
                 a, lay = in_layouts[i_in[0]]
-                lines.append(f"  w{i_out[0]} = {field_accessor(lay, a, i_in[1])};")
-            elif op == ca.OP_OUTPUT:
-                lines.append(f"  {field_accessor(out_layout, out_name, i_out[1])} = w{i_in[0]};")
+                node = ("in", field_accessor(lay, a, i_in[1]), ())
             elif op == ca.OP_CONST:
-                lines.append(f"  w{i_out[0]} = {c_literal(f.instruction_constant(k))};")
+                node = ("const", c_literal(f.instruction_constant(k)), ())
+            elif op == ca.OP_ASSIGN:
+                slot[i_out[0]] = slot[i_in[0]]
+                continue
             elif op in _BIN:
-                expr = _BIN[op][1].format(a=f"w{i_in[0]}", b=f"w{i_in[1]}")
-                lines.append(f"  w{i_out[0]} = {expr};")
+                node = ("op", op, (slot[i_in[0]], slot[i_in[1]]))
             elif op in _UN:
-                expr = _UN[op][1].format(a=f"w{i_in[0]}")
-                lines.append(f"  w{i_out[0]} = {expr};")
+                node = ("op", op, (slot[i_in[0]],))
             else:
                 raise NotImplementedError(f"{self.name}: SX op {op} has no C template")
+            slot[i_out[0]] = len(nodes)
+            nodes.append(node)
+        return nodes, outputs
+
+    def schedule(self, nodes, outputs):
+        """An emission order that keeps few values alive: depth-first from each output in
+        turn, operands with the larger Sethi-Ullman number first (a register-pressure
+        heuristic; x86 and Thumb compilers at -O2 mostly keep the source order)."""
+        need = []
+        for kind, _, args in nodes:
+            if kind == "const":
+                need.append(0)
+            elif not args:
+                need.append(1)
+            else:
+                ns = sorted((need[a] for a in args), reverse=True)
+                need.append(max(ns[0], ns[1] + 1) if len(ns) == 2 else ns[0])
+        order, done = [], [False] * len(nodes)
+        for _, root in outputs:
+            stack = [(root, False)]
+            while stack:
+                n, expanded = stack.pop()
+                if done[n]:
+                    continue
+                if expanded or not nodes[n][2]:
+                    done[n] = True
+                    order.append(n)
+                    continue
+                stack.append((n, True))
+                # push the smaller-need operand first so the larger one is visited first
+                for a in sorted(nodes[n][2], key=lambda a: need[a]):
+                    if not done[a]:
+                        stack.append((a, False))
+        return order
+
+    def body(self):
+        nodes, outputs = self.ssa()
+        order = self.schedule(nodes, outputs)
+        name = {}
+        lines = [self.prototype(), "{"]
+        by_root = {}
+        for acc, n in outputs:
+            by_root.setdefault(n, []).append(acc)
+        pending = {n: accs for n, accs in by_root.items()}
+        for n in order:
+            kind, payload, args = nodes[n]
+            if kind == "const":
+                name[n] = payload
+            else:
+                if kind == "in":
+                    expr = payload
+                else:
+                    tmpl = (_BIN.get(payload) or _UN[payload])[1]
+                    expr = tmpl.format(a=name[args[0]], b=name[args[-1]])
+                name[n] = f"t{n}"
+                lines.append(f"  const vtg_real t{n} = {expr};")
+            for acc in pending.pop(n, []):
+                lines.append(f"  {acc} = {name[n]};")
         lines.append("}")
         return "\n".join(lines) + "\n"
 

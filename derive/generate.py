@@ -57,6 +57,12 @@ REAL_H = """\
 #ifndef VTOLGEN_REAL_H
 #define VTOLGEN_REAL_H
 #include <math.h>
+/* the generated functions' struct pointers never alias (C99 restrict; empty for C++) */
+#ifdef __cplusplus
+#define VTG_RESTRICT
+#else
+#define VTG_RESTRICT restrict
+#endif
 #ifdef VTOLGEN_FLOAT
 typedef float vtg_real;
 #define VTG_R(x) x##f
