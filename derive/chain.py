@@ -101,8 +101,14 @@ def thrust_14(mu_d, g):
 
 
 def c1_19(u_t, mu_d, g):
-    """c_1 = u_t + g - mu_d3 (after (19))."""
-    return u_t + g - mu_d[2]
+    """c_1 = u_t + g - mu_d3 (after (19)), evaluated without cancellation.
+
+    Where g - mu_d3 < 0 (outside the design region mu_d3 < g, towards the singular set L of
+    (13)) the sum cancels; there the same number is (mu_d1^2 + mu_d2^2) / (u_t - (g - mu_d3)),
+    since u_t^2 = mu_d1^2 + mu_d2^2 + (g - mu_d3)^2. The design region takes the first branch.
+    """
+    a = g - mu_d[2]
+    return ca.if_else(a >= 0, u_t + a, (mu_d[0] ** 2 + mu_d[1] ** 2) / (u_t - a))
 
 
 def Q_d_15_16(mu_d, u_t, c1):

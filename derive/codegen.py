@@ -21,6 +21,10 @@ _BIN = {
     ca.OP_FMAX: ("minmax", "VTG_FMAX({a}, {b})"), ca.OP_FMIN: ("minmax", "VTG_FMIN({a}, {b})"),
     ca.OP_LT: ("cmp", "({a} < {b}) ? VTG_R(1.0) : VTG_R(0.0)"),
     ca.OP_LE: ("cmp", "({a} <= {b}) ? VTG_R(1.0) : VTG_R(0.0)"),
+    ca.OP_EQ: ("cmp", "({a} == {b}) ? VTG_R(1.0) : VTG_R(0.0)"),
+    ca.OP_NE: ("cmp", "({a} != {b}) ? VTG_R(1.0) : VTG_R(0.0)"),
+    ca.OP_AND: ("cmp", "({a} != VTG_R(0.0) && {b} != VTG_R(0.0)) ? VTG_R(1.0) : VTG_R(0.0)"),
+    ca.OP_OR: ("cmp", "({a} != VTG_R(0.0) || {b} != VTG_R(0.0)) ? VTG_R(1.0) : VTG_R(0.0)"),
     ca.OP_IF_ELSE_ZERO: ("cmp", "({a} != VTG_R(0.0)) ? {b} : VTG_R(0.0)"),
     ca.OP_POW: ("libm", "VTG_POW({a}, {b})"), ca.OP_CONSTPOW: ("libm", "VTG_POW({a}, {b})"),
     ca.OP_COPYSIGN: ("libm", "VTG_COPYSIGN({a}, {b})"),
@@ -28,6 +32,7 @@ _BIN = {
 _UN = {
     ca.OP_ASSIGN: (None, "{a}"), ca.OP_NEG: ("add", "-{a}"), ca.OP_SQ: ("mul", "{a} * {a}"),
     ca.OP_TWICE: ("add", "{a} + {a}"), ca.OP_INV: ("div", "VTG_R(1.0) / {a}"),
+    ca.OP_NOT: ("cmp", "({a} == VTG_R(0.0)) ? VTG_R(1.0) : VTG_R(0.0)"),
     ca.OP_SQRT: ("sqrt", "VTG_SQRT({a})"), ca.OP_FABS: ("minmax", "VTG_FABS({a})"),
     ca.OP_SIN: ("libm", "VTG_SIN({a})"), ca.OP_COS: ("libm", "VTG_COS({a})"),
 }

@@ -204,6 +204,20 @@ def test_lemma1_thrust_and_attitude_extraction_12(cfg, sym, cases):
         r, nq, mud = f(x, est, ref)
         assert np.max(np.abs(r)) <= 1e-12 * max(1.0, np.max(np.abs(mud)))
         assert abs(nq.item()) <= 1e-14
+    # and at random mu_d off the singular set L, including close to it (where the printed
+    # c_1 = u_t + g - mu_d3 cancels: derive evaluates it in a stable form)
+    mu = ca.SX.sym("mu", 3)
+    gv = cfg.values["gravity"]
+    u_t = chain.thrust_14(mu, gv)
+    Qd = chain.Q_d_15_16(mu, u_t, chain.c1_19(u_t, mu, gv))
+    lemma = ca.Function("lemma", [mu], [gv * Z_HAT - u_t * (rot_R(Qd).T @ Z_HAT) - mu])
+    rng = np.random.default_rng(13)
+    for k in range(2000):
+        m = rng.normal(0, 5, 3)
+        if k % 4 == 0:                      # near L: mu_d1, mu_d2 small, mu_d3 >= g
+            m[:2] *= 1e-3
+            m[2] = gv + abs(m[2])
+        assert np.max(np.abs(np.asarray(lemma(m)))) <= 1e-12 * max(1.0, np.max(np.abs(m)))
 
 
 def test_lemma2_Phi_is_the_derivative_map_17_19(cfg, sym, cases):
