@@ -74,10 +74,11 @@ static vtg_real norm3_scaled(const vtg_real v[3])
 }
 
 /* Symmetric (within VTOLGEN_RT_SYM_TOL) and positive definite: Cholesky of the symmetric
- * part; every pivot must be > 0. Any non-finite entry fails. */
+ * part; every pivot must exceed VTOLGEN_RT_SPD_TOL max|A| (a smaller pivot is rounding noise
+ * of a singular matrix). Any non-finite entry fails. */
 static int symmetric_positive_definite(const vtg_real A[3][3])
 {
-  vtg_real amax = ZERO, s[3][3], l10, l20, l21, d0, d1, d2;
+  vtg_real amax = ZERO, s[3][3], l10, l20, l21, d0, d1, d2, piv;
   int i, j;
   for (i = 0; i < 3; ++i)
     for (j = 0; j < 3; ++j) {
@@ -89,17 +90,18 @@ static int symmetric_positive_definite(const vtg_real A[3][3])
       if (!(VTG_FABS(A[i][j] - A[j][i]) <= VTOLGEN_RT_SYM_TOL * amax)) return 0;
       s[i][j] = VTG_R(0.5) * (A[i][j] + A[j][i]);
     }
+  piv = VTOLGEN_RT_SPD_TOL * amax;
   d0 = s[0][0];
-  if (!(d0 > ZERO)) return 0;
+  if (!(d0 > piv)) return 0;
   d0 = VTG_SQRT(d0);
   l10 = s[1][0] / d0;
   l20 = s[2][0] / d0;
   d1 = s[1][1] - l10 * l10;
-  if (!(d1 > ZERO)) return 0;
+  if (!(d1 > piv)) return 0;
   d1 = VTG_SQRT(d1);
   l21 = (s[2][1] - l20 * l10) / d1;
   d2 = s[2][2] - l20 * l20 - l21 * l21;
-  return d2 > ZERO;
+  return d2 > piv;
 }
 
 /* (29): z(u) = (1 + u^T u)^(-1/2) u. */
@@ -357,7 +359,7 @@ vtolgen_rt_status vtolgen_rt_step(vtolgen_rt *self, const vtolgen_state *state,
   return VTOLGEN_RT_OK;
 }
 
-const char *vtolgen_rt_status_name(int status)
+const char *vtolgen_rt_status_name(vtolgen_rt_status status)
 {
   switch (status) {
   case VTOLGEN_RT_OK: return "OK";

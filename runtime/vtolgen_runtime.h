@@ -149,6 +149,14 @@ extern "C" {
 /* Relative asymmetry |A_ij - A_ji| <= VTOLGEN_RT_SYM_TOL * max|A| accepted in the matrices
  * that must be symmetric (inertia, Gamma_v, K_q, K_w): CAD or TOML round-off, no more. */
 #define VTOLGEN_RT_SYM_TOL VTG_R(1e-6)
+/* Positive definite: every Cholesky pivot d_i^2 > VTOLGEN_RT_SPD_TOL * max|A| (condition
+ * number below ~1/VTOLGEN_RT_SPD_TOL); a smaller pivot is the rounding noise of a singular
+ * matrix, not a margin. */
+#ifdef VTOLGEN_FLOAT
+#define VTOLGEN_RT_SPD_TOL (VTG_R(64.0) * FLT_EPSILON)
+#else
+#define VTOLGEN_RT_SPD_TOL (VTG_R(64.0) * DBL_EPSILON)
+#endif
 
 /* Status codes. Values are stable (logs, bindings). */
 typedef enum {
@@ -248,7 +256,7 @@ vtolgen_rt_status vtolgen_rt_mu_d_35(const vtolgen_rt *self, const vtolgen_state
                                      const vtolgen_reference *setpoint, vtg_real mu_d[3]);
 
 /* "OK", "ERR_MASS", ...; "UNKNOWN" for a value that is not a status. */
-const char *vtolgen_rt_status_name(int status);
+const char *vtolgen_rt_status_name(vtolgen_rt_status status);
 
 /* sizeof(vtolgen_rt), for bindings that allocate the object themselves. */
 size_t vtolgen_rt_sizeof(void);

@@ -1,0 +1,230 @@
+/* closed_loop_demo.c — the runtime in a closed loop, in pure C: the paper's plant (3)-(6)
+ * (rigid body, quaternion attitude, constant disturbance force F_d and the torque it causes
+ * at the lever arm eps_M), integrated with RK4, and the vtolgen_rt controller running at a
+ * fixed rate with zero-order hold, tracking a circle from an initial offset.
+ *
+ * It prints the position error once a second and exits with status 1 unless the error has
+ * shrunk (final < initial / 20 and decreasing over the run), so `make test` can run it.
+ * Usage: closed_loop_demo [seconds]   (default 20)
+ *
+ * This is also the integration example: see how the parameters, state and setpoint are
+ * filled and how the status of each step is handled. Units SI, frames NED / FRD. */
+#include "vtolgen_runtime.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define CTRL_HZ 500         /* controller rate */
+#define SUBSTEPS 4          /* plant RK4 steps per control period */
+#define R VTG_R
+
+/* The plant's truth (the controller does not know F_d or eps_M). */
+typedef struct {
+  vtg_real m, g, Ib[3][3], Ib_inv[3][3], Fd[3], eps_M;
+} plant;
+
+static void cross(const vtg_real a[3], const vtg_real b[3], vtg_real c[3])
+{
+  c[0] = a[1] * b[2] - a[2] * b[1];
+  c[1] = a[2] * b[0] - a[0] * b[2];
+  c[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+static void mat3_vec(vtg_real M[3][3], const vtg_real v[3], vtg_real o[3])
+{
+  int i;
+  for (i = 0; i < 3; ++i) o[i] = M[i][0] * v[0] + M[i][1] * v[1] + M[i][2] * v[2];
+}
+
+/* R = I + 2 S(q)^2 - 2 q0 S(q): world -> body (the paper's R) */
+static void rot_R(const vtg_real Q[4], vtg_real Rm[3][3])
+{
+  vtg_real w = Q[0], x = Q[1], y = Q[2], z = Q[3];
+  Rm[0][0] = R(1.0) - R(2.0) * (y * y + z * z);
+  Rm[0][1] = R(2.0) * (x * y + w * z);
+  Rm[0][2] = R(2.0) * (x * z - w * y);
+  Rm[1][0] = R(2.0) * (x * y - w * z);
+  Rm[1][1] = R(1.0) - R(2.0) * (x * x + z * z);
+  Rm[1][2] = R(2.0) * (y * z + w * x);
+  Rm[2][0] = R(2.0) * (x * z + w * y);
+  Rm[2][1] = R(2.0) * (y * z - w * x);
+  Rm[2][2] = R(1.0) - R(2.0) * (x * x + y * y);
+}
+
+/* (3)-(6) with the coupling term of (4) neglected (m l >> 1, as in the design):
+ *   p' = v,  v' = g z - (T/m) R^T z + F_d/m,  Q' = 1/2 (-q^T; q0 I + S(q)) Omega,
+ *   I_b Omega' = -S(Omega) I_b Omega + eps_M S(z) R F_d + u */
+static void plant_rates(plant *P, const vtolgen_state *x, vtg_real T, const vtg_real u[3],
+                        vtolgen_state *dx)
+{
+  vtg_real Rm[3][3], IbW[3], gyro[3], RFd[3], zxRFd[3], rhs[3];
+  const vtg_real *q = x->q, *W = x->omega;
+  int i;
+  rot_R(q, Rm);
+  for (i = 0; i < 3; ++i) {
+    dx->p[i] = x->v[i];
+    /* R^T z is the third row of R */
+    dx->v[i] = (i == 2 ? P->g : R(0.0)) - T / P->m * Rm[2][i] + P->Fd[i] / P->m;
+  }
+  dx->q[0] = -R(0.5) * (q[1] * W[0] + q[2] * W[1] + q[3] * W[2]);
+  dx->q[1] = R(0.5) * (q[0] * W[0] + (q[2] * W[2] - q[3] * W[1]));
+  dx->q[2] = R(0.5) * (q[0] * W[1] + (q[3] * W[0] - q[1] * W[2]));
+  dx->q[3] = R(0.5) * (q[0] * W[2] + (q[1] * W[1] - q[2] * W[0]));
+  mat3_vec(P->Ib, W, IbW);
+  cross(W, IbW, gyro);
+  mat3_vec(Rm, P->Fd, RFd);
+  zxRFd[0] = -RFd[1];  /* S(z) a = z x a = (-a_y, a_x, 0) */
+  zxRFd[1] = RFd[0];
+  zxRFd[2] = R(0.0);
+  for (i = 0; i < 3; ++i) rhs[i] = -gyro[i] + P->eps_M * zxRFd[i] + u[i];
+  mat3_vec(P->Ib_inv, rhs, dx->omega);
+}
+
+static void axpy_state(const vtolgen_state *x, vtg_real h, const vtolgen_state *d, vtolgen_state *o)
+{
+  vtg_real a[VTOLGEN_STATE_SIZE], b[VTOLGEN_STATE_SIZE];
+  int i;
+  memcpy(a, x, sizeof a);
+  memcpy(b, d, sizeof b);
+  for (i = 0; i < VTOLGEN_STATE_SIZE; ++i) a[i] += h * b[i];
+  memcpy(o, a, sizeof a);
+}
+
+static void plant_rk4(plant *P, vtolgen_state *x, vtg_real T, const vtg_real u[3], vtg_real h)
+{
+  vtolgen_state k1, k2, k3, k4, t;
+  vtg_real a[VTOLGEN_STATE_SIZE], d1[VTOLGEN_STATE_SIZE], d2[VTOLGEN_STATE_SIZE],
+      d3[VTOLGEN_STATE_SIZE], d4[VTOLGEN_STATE_SIZE], n;
+  int i;
+  plant_rates(P, x, T, u, &k1);
+  axpy_state(x, R(0.5) * h, &k1, &t);
+  plant_rates(P, &t, T, u, &k2);
+  axpy_state(x, R(0.5) * h, &k2, &t);
+  plant_rates(P, &t, T, u, &k3);
+  axpy_state(x, h, &k3, &t);
+  plant_rates(P, &t, T, u, &k4);
+  memcpy(a, x, sizeof a);
+  memcpy(d1, &k1, sizeof a);
+  memcpy(d2, &k2, sizeof a);
+  memcpy(d3, &k3, sizeof a);
+  memcpy(d4, &k4, sizeof a);
+  for (i = 0; i < VTOLGEN_STATE_SIZE; ++i)
+    a[i] += h / R(6.0) * (d1[i] + R(2.0) * d2[i] + R(2.0) * d3[i] + d4[i]);
+  memcpy(x, a, sizeof a);
+  n = VTG_SQRT(x->q[0] * x->q[0] + x->q[1] * x->q[1] + x->q[2] * x->q[2] + x->q[3] * x->q[3]);
+  for (i = 0; i < 4; ++i) x->q[i] /= n;  /* remove the integration drift of ||Q|| */
+}
+
+/* A circle of radius 1.5 m at 1.5 m altitude (NED z = -1.5), 0.4 rad/s, and its derivatives. */
+static void reference_circle(vtg_real t, vtolgen_reference *ref)
+{
+  const vtg_real rad = R(1.5), w = R(0.4);
+  vtg_real c = VTG_COS(w * t), s = VTG_SIN(w * t), w2 = w * w;
+  ref->r[0] = rad * c;             ref->r[1] = rad * s;             ref->r[2] = -R(1.5);
+  ref->r_d1[0] = -rad * w * s;     ref->r_d1[1] = rad * w * c;      ref->r_d1[2] = R(0.0);
+  ref->r_d2[0] = -rad * w2 * c;    ref->r_d2[1] = -rad * w2 * s;    ref->r_d2[2] = R(0.0);
+  ref->r_d3[0] = rad * w2 * w * s; ref->r_d3[1] = -rad * w2 * w * c; ref->r_d3[2] = R(0.0);
+  ref->r_d4[0] = rad * w2 * w2 * c; ref->r_d4[1] = rad * w2 * w2 * s; ref->r_d4[2] = R(0.0);
+}
+
+/* The parameters of configs/default.toml, as a flight stack would fill them, except gamma_q:
+ * with default.toml's gamma_q = 1 the term (2 u_t / gamma_q) S(q_bar) R Gamma_v v~ of (56)
+ * holds a steady attitude error of ~0.07 while v~ is large and the position error decays
+ * slowly (2.06 m -> 1.33 m in 12 s on this run); gamma_q = 8 gives 2.06 m -> 0.036 m in 20 s. */
+static void demo_params(vtolgen_rt_params *p)
+{
+  vtolgen_config *c = &p->cfg;
+  memset(p, 0, sizeof *p);
+  c->mass = R(1.0);
+  c->gravity = R(9.81);
+  c->inertia[0][0] = R(0.010); c->inertia[1][1] = R(0.010); c->inertia[2][2] = R(0.018);
+  c->k1 = R(2.0);
+  c->kv = R(2.0);
+  c->k_theta = R(0.5);
+  c->Gamma_v[0][0] = c->Gamma_v[1][1] = c->Gamma_v[2][2] = R(1.0);
+  c->K_q[0][0] = R(8.0); c->K_q[1][1] = R(8.0); c->K_q[2][2] = R(4.0);
+  c->K_w[0][0] = R(0.25); c->K_w[1][1] = R(0.25); c->K_w[2][2] = R(0.3);
+  c->gamma_q = R(8.0);
+  c->gamma_theta1 = R(1.0);
+  c->gamma_theta2 = R(0.5);
+  c->gamma_theta3 = R(0.005);
+  c->delta_a = R(2.0);
+  c->delta_b = R(0.2);
+  c->eps_alpha = R(0.3);
+  c->delta_alpha = R(0.1);
+  p->delta_r = R(1.5);
+  p->delta_rz = R(1.5);
+  p->dt_max = R(5.0) / (vtg_real)CTRL_HZ;
+}
+
+int main(int argc, char **argv)
+{
+  vtolgen_rt ctl;
+  vtolgen_rt_params prm;
+  vtolgen_state x;
+  vtolgen_reference ref;
+  vtolgen_outputs out;
+  vtolgen_estimates est;
+  plant P;
+  const vtg_real dt = R(1.0) / (vtg_real)CTRL_HZ;
+  vtg_real seconds = R(20.0), first = R(-1.0), last = R(0.0), prev = R(0.0);
+  long k, steps, errors = 0, rises = 0, samples = 0;
+  vtolgen_rt_status st;
+  int i;
+
+  if (argc > 1) seconds = (vtg_real)atof(argv[1]);
+  demo_params(&prm);
+  st = vtolgen_rt_init(&ctl, &prm);
+  if (st != VTOLGEN_RT_OK) {
+    fprintf(stderr, "vtolgen_rt_init: %s\n", vtolgen_rt_status_name(st));
+    return 2;
+  }
+  memset(&P, 0, sizeof P);
+  P.m = prm.cfg.mass;
+  P.g = prm.cfg.gravity;
+  memcpy(P.Ib, prm.cfg.inertia, sizeof P.Ib);
+  for (i = 0; i < 3; ++i) P.Ib_inv[i][i] = R(1.0) / P.Ib[i][i];  /* diagonal inertia here */
+  P.Fd[0] = R(0.6); P.Fd[1] = R(-0.4); P.Fd[2] = R(0.2);       /* N: unknown to the controller */
+  P.eps_M = R(0.05);
+
+  /* start 2 m off the circle, at rest, level */
+  memset(&x, 0, sizeof x);
+  x.p[0] = R(1.5) - R(1.0); x.p[1] = R(1.5); x.p[2] = R(-0.5);
+  x.q[0] = R(1.0);
+
+  printf("closed loop: plant (3)-(6) RK4, controller %d Hz, F_d = (%.2f, %.2f, %.2f) N (%s)\n",
+         CTRL_HZ, (double)P.Fd[0], (double)P.Fd[1], (double)P.Fd[2],
+         sizeof(vtg_real) == sizeof(float) ? "float" : "double");
+  printf("   t [s]   |p - r| [m]   thrust [N]   |theta1_hat - F_d/m|\n");
+  steps = (long)(seconds * (vtg_real)CTRL_HZ + R(0.5));
+  for (k = 0; k <= steps; ++k) {
+    vtg_real t = (vtg_real)k * dt, e[3], err, th[3];
+    reference_circle(t, &ref);
+    for (i = 0; i < 3; ++i) e[i] = x.p[i] - ref.r[i];
+    err = VTG_SQRT(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
+    st = vtolgen_rt_step(&ctl, &x, &ref, dt, &out);
+    if (st != VTOLGEN_RT_OK) ++errors;  /* a flight stack would switch to its failsafe here */
+    if (k % CTRL_HZ == 0) {
+      vtolgen_rt_get_estimates(&ctl, &est);
+      for (i = 0; i < 3; ++i) th[i] = est.theta1[i] - P.Fd[i] / P.m;
+      printf("  %6.1f   %11.5f   %10.4f   %10.5f\n", (double)t, (double)err, (double)out.thrust,
+             (double)VTG_SQRT(th[0] * th[0] + th[1] * th[1] + th[2] * th[2]));
+      if (first < R(0.0)) first = err;
+      else if (err > prev) ++rises;
+      prev = last = err;
+      ++samples;
+    }
+    for (i = 0; i < SUBSTEPS; ++i) plant_rk4(&P, &x, out.thrust, out.torque, dt / (vtg_real)SUBSTEPS);
+  }
+  printf("position error %.4f m -> %.5f m, %ld error statuses, %ld rises in %ld samples\n",
+         (double)first, (double)last, errors, rises, samples);
+  /* the claim of Theorem 1 (p~ -> 0) seen on this run: shrinking by 20x, no error status,
+   * and at most one of the once-a-second samples above the previous one */
+  if (errors || !(last < first / R(20.0)) || rises > 1) {
+    printf("FAIL: the position error did not shrink\n");
+    return 1;
+  }
+  printf("ok: the position error shrank\n");
+  return 0;
+}

@@ -1,0 +1,97 @@
+/* vtolgen_frames.c — ENU/FLU/scalar-last <-> NED/FRD/scalar-first maps (vtolgen_frames.h). */
+#include "vtolgen_frames.h"
+
+/* (2): Hamilton product P (x) Q, scalar first. */
+static void quat_mul_2(const vtg_real a[4], const vtg_real b[4], vtg_real c[4])
+{
+  c[0] = a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3];
+  c[1] = a[0] * b[1] + b[0] * a[1] + (a[2] * b[3] - a[3] * b[2]);
+  c[2] = a[0] * b[2] + b[0] * a[2] + (a[3] * b[1] - a[1] * b[3]);
+  c[3] = a[0] * b[3] + b[0] * a[3] + (a[1] * b[2] - a[2] * b[1]);
+}
+
+/* Q -> -(q_A (x) Q (x) q_B), scalar first both sides. It is its own inverse:
+ * q_A^2 = q_B^2 = -1 for these pure unit quaternions. */
+static void quat_swap_frames(const vtg_real in[4], vtg_real out[4])
+{
+  const vtg_real s = VTG_R(0.70710678118654752440);
+  vtg_real qa[4], qb[4], t[4], u[4];
+  int i;
+  qa[0] = VTG_R(0.0); qa[1] = s; qa[2] = s; qa[3] = VTG_R(0.0);
+  qb[0] = VTG_R(0.0); qb[1] = VTG_R(1.0); qb[2] = VTG_R(0.0); qb[3] = VTG_R(0.0);
+  quat_mul_2(qa, in, t);
+  quat_mul_2(t, qb, u);
+  for (i = 0; i < 4; ++i) out[i] = -u[i];
+}
+
+static void enu_ned(const vtg_real a[3], vtg_real b[3])
+{
+  vtg_real x = a[0], y = a[1], z = a[2];  /* in place is allowed */
+  b[0] = y;
+  b[1] = x;
+  b[2] = -z;
+}
+
+static void flu_frd(const vtg_real a[3], vtg_real b[3])
+{
+  b[0] = a[0];
+  b[1] = -a[1];
+  b[2] = -a[2];
+}
+
+void vtolgen_frames_state_from_enu_flu(const vtolgen_state_enu_flu *in, vtolgen_state *out)
+{
+  vtg_real q[4];
+  q[0] = in->q[3]; q[1] = in->q[0]; q[2] = in->q[1]; q[3] = in->q[2];
+  enu_ned(in->p, out->p);
+  enu_ned(in->v, out->v);
+  quat_swap_frames(q, out->q);
+  flu_frd(in->omega, out->omega);
+}
+
+void vtolgen_frames_state_to_enu_flu(const vtolgen_state *in, vtolgen_state_enu_flu *out)
+{
+  vtg_real q[4];
+  enu_ned(in->p, out->p);
+  enu_ned(in->v, out->v);
+  quat_swap_frames(in->q, q);
+  out->q[0] = q[1]; out->q[1] = q[2]; out->q[2] = q[3]; out->q[3] = q[0];
+  flu_frd(in->omega, out->omega);
+}
+
+void vtolgen_frames_reference_from_enu(const vtolgen_reference *enu, vtolgen_reference *ned)
+{
+  enu_ned(enu->r, ned->r);
+  enu_ned(enu->r_d1, ned->r_d1);
+  enu_ned(enu->r_d2, ned->r_d2);
+  enu_ned(enu->r_d3, ned->r_d3);
+  enu_ned(enu->r_d4, ned->r_d4);
+}
+
+void vtolgen_frames_torque_to_flu(const vtg_real u_frd[3], vtg_real u_flu[3])
+{
+  flu_frd(u_frd, u_flu);  /* diag(1, -1, -1) is its own inverse */
+}
+
+vtolgen_rt_status vtolgen_rt_step_enu_flu(vtolgen_rt *self, const vtolgen_state_enu_flu *state,
+                                          const vtolgen_reference *setpoint_enu, vtg_real dt,
+                                          vtolgen_command_flu *cmd, vtolgen_outputs *out)
+{
+  vtolgen_state x;
+  vtolgen_reference ref;
+  vtolgen_outputs o;
+  vtolgen_rt_status st;
+  if (!self || !state || !setpoint_enu || !cmd) {
+    st = vtolgen_rt_step(self, (const vtolgen_state *)0, (const vtolgen_reference *)0, dt, &o);
+  } else {
+    vtolgen_frames_state_from_enu_flu(state, &x);
+    vtolgen_frames_reference_from_enu(setpoint_enu, &ref);
+    st = vtolgen_rt_step(self, &x, &ref, dt, &o);
+  }
+  if (cmd) {
+    cmd->thrust = o.thrust;
+    vtolgen_frames_torque_to_flu(o.torque, cmd->torque);
+  }
+  if (out) *out = o;
+  return st;
+}
