@@ -1,0 +1,76 @@
+# mk/reliability.mk — reliability checks of the C (issue 8; docs/reliability.md):
+#   make fuzz        libFuzzer campaign on the controller object (runtime/fuzz/), for
+#                    FUZZ_TIME seconds per precision (FUZZ_PRECISIONS), one job
+#   make fuzz-merge  fold the campaign's new inputs into the committed corpus (minimized)
+#   make soak        the one-hour 1 kHz float flight with sensor faults (verify/soak.py)
+#   make lint        cppcheck (and clang-tidy) on runtime/ and generated/
+# and, in `make test` (TEST_STEPS): the corpus replay, the crash reproducers, a short soak,
+# the determinism checks, lint.
+
+REL_BUILD := build/reliability
+REL_GEN_SRC := $(wildcard generated/*.c)
+REL_RT_SRC := runtime/vtolgen_runtime.c
+REL_HDRS := $(wildcard generated/*.h) $(wildcard runtime/*.h) $(wildcard runtime/fuzz/*.h)
+REL_INC := -Igenerated -Iruntime -Iruntime/fuzz
+# Sanitizers: ASan + UBSan, every report fatal (-fno-sanitize-recover) so the fuzzer and the
+# replay stop on it. -ffp-contract=off: clang's default would be allowed to fuse a*b+c into an
+# FMA on targets that have one; the shipped build (gcc -std=c99) never fuses, and the harness
+# recomputes the runtime's Euler step bitwise (invariant I6), so both must round alike.
+REL_SAN := -fsanitize=address,undefined -fno-sanitize-recover=all
+REL_CFLAGS := -std=c99 -g -O1 -Wall -Wextra -Wpedantic -Wshadow -Werror -ffp-contract=off
+REL_FLOAT_double :=
+REL_FLOAT_float := -DVTOLGEN_FLOAT
+FUZZ_TIME ?= 300
+FUZZ_PRECISIONS ?= double float
+FUZZ_MAX_LEN ?= 1024
+REL_FUZZ_HARNESS := runtime/fuzz/fuzz_step.c
+
+.PHONY: fuzz fuzz-build fuzz-replay fuzz-crashes fuzz-merge fuzz-seeds soak soak-short \
+        reliability-determinism lint lint-cppcheck lint-clang-tidy
+
+$(REL_BUILD)/replay-%: $(REL_FUZZ_HARNESS) runtime/fuzz/replay.c $(REL_RT_SRC) $(REL_GEN_SRC) $(REL_HDRS) | $(DEPS_STAMP)
+	@mkdir -p $(REL_BUILD)
+	clang $(REL_CFLAGS) $(REL_SAN) $(REL_FLOAT_$*) $(REL_INC) $(REL_FUZZ_HARNESS) runtime/fuzz/replay.c \
+	  $(REL_RT_SRC) $(REL_GEN_SRC) -lm -o $@
+
+$(REL_BUILD)/fuzz-%: $(REL_FUZZ_HARNESS) $(REL_RT_SRC) $(REL_GEN_SRC) $(REL_HDRS) | $(DEPS_STAMP)
+	@mkdir -p $(REL_BUILD)
+	clang $(REL_CFLAGS) -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all $(REL_FLOAT_$*) \
+	  $(REL_INC) $(REL_FUZZ_HARNESS) $(REL_RT_SRC) $(REL_GEN_SRC) -lm -o $@
+
+fuzz-build: $(REL_BUILD)/fuzz-double $(REL_BUILD)/fuzz-float $(REL_BUILD)/replay-double $(REL_BUILD)/replay-float
+
+# The committed corpus (hand-made seeds + the minimized findings of past campaigns), replayed
+# without libFuzzer's engine, in both precisions: every invariant of fuzz_step.c on every input.
+fuzz-replay: $(REL_BUILD)/replay-double $(REL_BUILD)/replay-float
+	$(REL_BUILD)/replay-double runtime/fuzz/corpus
+	$(REL_BUILD)/replay-float runtime/fuzz/corpus
+
+# Crash reproducers found by the fuzzer (runtime/fuzz/crashes/README.md): each must pass once
+# the bug it shows is fixed. While a bug is open this step fails, on purpose.
+fuzz-crashes: $(REL_BUILD)/replay-double $(REL_BUILD)/replay-float
+	@if ls runtime/fuzz/crashes/* 2>/dev/null | grep -qv README; then \
+	  set -e; for f in $$(ls runtime/fuzz/crashes/* | grep -v README); do \
+	    $(REL_BUILD)/replay-double -q $$f; $(REL_BUILD)/replay-float -q $$f; done; \
+	else echo "fuzz-crashes: no crash reproducer"; fi
+
+fuzz-seeds: $(STAMP)
+	$(PY) runtime/fuzz/make_seeds.py runtime/fuzz/corpus
+
+# The campaign: new inputs go to build/ (not committed); artifacts (crashes) to build/ too:
+# copy a real one to runtime/fuzz/crashes/ after minimizing it (-minimize_crash=1).
+fuzz: $(REL_BUILD)/fuzz-double $(REL_BUILD)/fuzz-float
+	@for p in $(FUZZ_PRECISIONS); do \
+	  mkdir -p $(REL_BUILD)/corpus-$$p $(REL_BUILD)/artifacts-$$p; \
+	  echo "fuzz ($$p): $(FUZZ_TIME) s"; \
+	  $(REL_BUILD)/fuzz-$$p -max_total_time=$(FUZZ_TIME) -max_len=$(FUZZ_MAX_LEN) -timeout=10 \
+	    -print_final_stats=1 -artifact_prefix=$(REL_BUILD)/artifacts-$$p/ \
+	    $(REL_BUILD)/corpus-$$p runtime/fuzz/corpus 2>&1 | tee $(REL_BUILD)/fuzz-$$p.log | \
+	    grep -E '^(#[0-9]+ +DONE|stat::|==|SUMMARY|INVARIANT|fuzz_step)' ; \
+	done
+
+fuzz-merge: $(REL_BUILD)/fuzz-double $(REL_BUILD)/fuzz-float
+	mkdir -p $(REL_BUILD)/merged
+	$(REL_BUILD)/fuzz-double -merge=1 -max_len=$(FUZZ_MAX_LEN) $(REL_BUILD)/merged runtime/fuzz/corpus \
+	  $(wildcard $(REL_BUILD)/corpus-double) $(wildcard $(REL_BUILD)/corpus-float)
+	cp -n $(REL_BUILD)/merged/* runtime/fuzz/corpus/ 2>/dev/null || true
