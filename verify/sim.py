@@ -244,6 +244,8 @@ class SimResult:
     plant: object = None
     wall_time: float = 0.0
     thrust_clipped: int = 0      # samples where the actuator floor was active
+    att_err: np.ndarray = None   # (N+1,) attitude error angle, rad: of Q~ (20) for the adaptive
+                                 # controller, of the peer's own attitude command for the peers
     meta: dict = field(default_factory=dict)
 
     @property
@@ -300,6 +302,7 @@ def simulate(controller, trajectory, x0, plant_params, options, est0=None, label
     TH = np.empty(N + 1)
     TQ = np.empty((N + 1, 3))
     Y = np.empty((N + 1, LOG.size)) if controller.has_outputs else None
+    ATT = np.full(N + 1, np.nan)          # attitude error angle, rad (peers log it themselves)
     x = plant_mod.initial_state(x0[0:3], x0[3:6], x0[6:10], x0[10:13])
     floor = options.thrust_min
     clipped = 0
@@ -331,6 +334,8 @@ def simulate(controller, trajectory, x0, plant_params, options, est0=None, label
                 TH[k], TQ[k] = thrust, torque
                 if Y is not None:
                     Y[k] = y
+                elif y is not None:
+                    ATT[k] = y.get("att_err", np.nan)
                 if k == N:
                     break
                 for _ in range(options.substeps):
@@ -353,6 +358,8 @@ def simulate(controller, trajectory, x0, plant_params, options, est0=None, label
                 TH[k], TQ[k] = thrust, torque
                 if Y is not None:
                     Y[k] = y
+                elif y is not None:
+                    ATT[k] = y.get("att_err", np.nan)
                 if k == N:
                     break
                 half = 0.5 * dt
@@ -376,9 +383,11 @@ def simulate(controller, trajectory, x0, plant_params, options, est0=None, label
         bar.close()
     if not np.all(np.isfinite(X)):
         raise SimulationError(f"{label}: the state became non-finite")
+    if Y is not None:   # the angle of Q~ (20)
+        ATT = 2.0 * np.arccos(np.minimum(1.0, np.abs(Y[:, O_QT])))
     return SimResult(T, X, Z, REF, TH, TQ, Y, controller.name, options.mode, options.rate,
                      plant_params.theta_a, plant_params.theta_b, plant_params,
-                     time.perf_counter() - t0, clipped)
+                     time.perf_counter() - t0, clipped, att_err=ATT)
 
 
 # --- what a run shows ----------------------------------------------------------------------
