@@ -97,9 +97,9 @@
  *                          on the generated u_t and c_1
  *     ERR_OUTPUT           a generated output, or an updated estimate, is not finite
  *   On every error the estimates are untouched and *out is the defined fallback:
- *     mu_d = 0, u_t = g, thrust = m g (hover thrust; 0 and 0 if not initialized),
- *     c1 = 2 g, q_d = q_tilde = (1, 0, 0, 0), and every other output (torque, the three
- *     estimate rates, omega_d) = 0.
+ *     mu_d = 0, u_t = g, thrust = m g (hover thrust), c1 = 2 g, q_d = q_tilde = (1, 0, 0, 0),
+ *     and every other output (torque, the three estimate rates, omega_d) = 0; if self is
+ *     NULL or not initialized (no m, g known) u_t = thrust = c1 = 0 as well.
  *   That is the extraction (14)-(16) of mu_d = 0: zero torque and hover thrust. It is a
  *   well-defined number for a logger, not a recovery strategy: on an error status a flight
  *   stack should run its own failsafe. No output of a step is ever NaN or Inf.
@@ -149,7 +149,7 @@ extern "C" {
 /* Relative asymmetry |A_ij - A_ji| <= VTOLGEN_RT_SYM_TOL * max|A| accepted in the matrices
  * that must be symmetric (inertia, Gamma_v, K_q, K_w): CAD or TOML round-off, no more. */
 #define VTOLGEN_RT_SYM_TOL VTG_R(1e-6)
-/* Positive definite: every Cholesky pivot d_i^2 > VTOLGEN_RT_SPD_TOL * max|A| (condition
+/* Positive definite: every Cholesky pivot (before its square root) > VTOLGEN_RT_SPD_TOL * max|A| (condition
  * number below ~1/VTOLGEN_RT_SPD_TOL); a smaller pivot is the rounding noise of a singular
  * matrix, not a margin. */
 #ifdef VTOLGEN_FLOAT

@@ -1,0 +1,45 @@
+# vtolgen runtime for flight stacks: the generated controller (generated/) and the controller
+# object around it (runtime/), as one static library. From a flight stack:
+#
+#   set(VTOLGEN_FLOAT ON CACHE BOOL "")        # single precision (Cortex-M4F/M7 class FPU)
+#   add_subdirectory(path/to/vtolgen)
+#   target_link_libraries(my_module PRIVATE vtolgen::runtime)
+#   #include "vtolgen_runtime.h"                 (and "vtolgen_frames.h" for ENU/FLU)
+#
+# VTOLGEN_FLOAT is a PUBLIC compile definition, so every file that includes the headers sees
+# the same vtg_real as the library. The sources are C99 with no dynamic memory and no global
+# mutable state; VTOLGEN_STRICT turns on the warning set of DESIGN.md as errors.
+cmake_minimum_required(VERSION 3.13)
+project(vtolgen_runtime VERSION 0.1.0 LANGUAGES C)
+
+option(VTOLGEN_FLOAT "Build the controller in single precision (float)" OFF)
+option(VTOLGEN_STRICT "Warnings of DESIGN.md as errors (gcc/clang)" ON)
+option(VTOLGEN_BUILD_EXAMPLES "Build runtime/examples (the closed-loop demo)" OFF)
+
+file(GLOB VTOLGEN_GENERATED_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/generated/*.c)
+add_library(vtolgen_runtime STATIC
+  ${VTOLGEN_GENERATED_SOURCES}
+  runtime/vtolgen_runtime.c
+  runtime/vtolgen_frames.c)
+add_library(vtolgen::runtime ALIAS vtolgen_runtime)
+target_include_directories(vtolgen_runtime PUBLIC
+  ${CMAKE_CURRENT_SOURCE_DIR}/generated
+  ${CMAKE_CURRENT_SOURCE_DIR}/runtime)
+set_target_properties(vtolgen_runtime PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
+if(VTOLGEN_FLOAT)
+  target_compile_definitions(vtolgen_runtime PUBLIC VTOLGEN_FLOAT)
+endif()
+if(VTOLGEN_STRICT AND CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(vtolgen_runtime PRIVATE
+    -Wall -Wextra -Wpedantic -Wconversion -Wdouble-promotion -Wshadow -Werror)
+endif()
+find_library(VTOLGEN_LIBM m)
+if(VTOLGEN_LIBM)
+  target_link_libraries(vtolgen_runtime PUBLIC ${VTOLGEN_LIBM})
+endif()
+
+if(VTOLGEN_BUILD_EXAMPLES)
+  add_executable(vtolgen_closed_loop_demo runtime/examples/closed_loop_demo.c)
+  target_link_libraries(vtolgen_closed_loop_demo PRIVATE vtolgen::runtime)
+  set_target_properties(vtolgen_closed_loop_demo PROPERTIES C_STANDARD 99 C_EXTENSIONS OFF)
+endif()

@@ -1,0 +1,143 @@
+# mk/runtime.mk — the C runtime (runtime/): builds under the strict flags of DESIGN.md with gcc,
+# clang and arm-none-eabi-gcc, the C tests (host, ASan+UBSan, valgrind), the golden vectors
+# against `vtolgen eval --backend c`, the closed-loop demo, the CMake build, and the Cortex-M4F
+# run on QEMU mps2-an386 with code size and worst stack. Included by the top Makefile.
+#
+#   make runtime           the library (static archives) for every compiler and precision
+#   make runtime-test      all the runtime checks below (they are also in `make test`)
+#   make arm               the Cortex-M4F build, its QEMU run, .text/.data/.bss, stack
+#   make runtime-demo      the pure-C closed loop (prints the position error shrinking)
+
+RT_DIR := build/runtime
+RT_STRICT := -std=c99 -Wall -Wextra -Wpedantic -Wconversion -Wdouble-promotion -Wshadow -Werror
+RT_LIB_SRC := $(sort $(wildcard runtime/*.c) $(wildcard generated/*.c))
+RT_HDRS := $(wildcard runtime/*.h generated/*.h)
+RT_TEST_SRC := runtime/tests/test_io.c
+RT_INC := -Igenerated -Iruntime -Iruntime/tests -I$(RT_DIR)
+ARM_CC := arm-none-eabi-gcc
+ARM_CPU := -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard
+ARM_LD := -nostartfiles -T runtime/arm/mps2_an386.ld --specs=nano.specs --specs=nosys.specs -Wl,--gc-sections
+QEMU := qemu-system-arm -M mps2-an386 -nographic -semihosting-config enable=on,target=native
+QEMU_TIMEOUT := 120
+RT_PRECISIONS := double float
+rt_prec_flag = $(if $(filter float,$(1)),-DVTOLGEN_FLOAT,)
+
+.PHONY: runtime runtime-test runtime-lib runtime-ctest runtime-asan runtime-valgrind \
+        runtime-golden runtime-demo runtime-cmake runtime-qemu arm
+
+TEST_STEPS += runtime-lib runtime-ctest runtime-golden runtime-asan runtime-valgrind \
+              runtime-demo runtime-cmake runtime-qemu
+
+runtime: runtime-lib
+runtime-test: runtime-lib runtime-ctest runtime-golden runtime-asan runtime-valgrind runtime-demo \
+              runtime-cmake runtime-qemu
+
+# --- headers the tests include, computed at test time (never committed) ------------------
+$(RT_DIR)/vtolgen_test_params.h: configs/default.toml runtime/tests/gen_vectors.py $(STAMP)
+	@mkdir -p $(RT_DIR)
+	$(PY) runtime/tests/gen_vectors.py params $@ --config configs/default.toml
+$(RT_DIR)/golden_vectors.h: configs/default.toml runtime/tests/gen_vectors.py $(RT_LIB_SRC) $(RT_HDRS) $(STAMP)
+	@mkdir -p $(RT_DIR)
+	$(PY) runtime/tests/gen_vectors.py golden $@ --config configs/default.toml
+RT_GEN_HDRS := $(RT_DIR)/vtolgen_test_params.h $(RT_DIR)/golden_vectors.h
+
+# --- the library: every compiler x precision, strict flags, objects + static archive ------
+# (arm: both precisions build; the float objects are the ones a Cortex-M4F links)
+runtime-lib: $(DEPS_STAMP)
+	@set -e; for cc in gcc clang $(ARM_CC); do for prec in $(RT_PRECISIONS); do \
+	  out=$(RT_DIR)/lib/$$cc-$$prec; mkdir -p $$out; rm -f $$out/*.o; \
+	  flags="$(RT_STRICT) -O2"; [ $$prec = double ] || flags="$$flags -DVTOLGEN_FLOAT"; \
+	  [ $$cc != $(ARM_CC) ] || flags="$$flags $(ARM_CPU)"; \
+	  for src in $(RT_LIB_SRC); do $$cc $$flags -Igenerated -Iruntime -c $$src -o $$out/$$(basename $$src .c).o; done; \
+	  ar=ar; [ $$cc != $(ARM_CC) ] || ar=arm-none-eabi-ar; rm -f $$out/libvtolgen_runtime.a; \
+	  $$ar rcs $$out/libvtolgen_runtime.a $$out/*.o; \
+	  echo "runtime-lib: $$cc $$prec: $$(ls $$out/*.o | wc -l) objects, strict flags, -Werror: ok"; \
+	done; done
+
+# --- C tests on the host: double and float -------------------------------------------------
+$(RT_DIR)/test_runtime-%: $(RT_LIB_SRC) $(RT_HDRS) $(RT_TEST_SRC) runtime/tests/test_runtime.c $(RT_GEN_HDRS)
+	gcc $(RT_STRICT) -O2 $(call rt_prec_flag,$*) $(RT_INC) $(RT_LIB_SRC) $(RT_TEST_SRC) runtime/tests/test_runtime.c -lm -o $@
+$(RT_DIR)/golden-%: $(RT_LIB_SRC) $(RT_HDRS) $(RT_TEST_SRC) runtime/tests/golden.c $(RT_GEN_HDRS)
+	gcc $(RT_STRICT) -O2 $(call rt_prec_flag,$*) $(RT_INC) $(RT_LIB_SRC) $(RT_TEST_SRC) runtime/tests/golden.c -lm -o $@
+
+runtime-ctest: $(DEPS_STAMP) $(RT_DIR)/test_runtime-double $(RT_DIR)/test_runtime-float
+	$(RT_DIR)/test_runtime-double
+	$(RT_DIR)/test_runtime-float
+
+# golden vectors: the runtime's step = `vtolgen eval --backend c` (double: bit-identical;
+# float on the host here, and on the Cortex-M4F in runtime-qemu)
+runtime-golden: $(DEPS_STAMP) $(RT_DIR)/golden-double $(RT_DIR)/golden-float
+	$(RT_DIR)/golden-double
+	$(RT_DIR)/golden-float
+
+# --- ASan + UBSan (clang; every report is fatal) -------------------------------------------
+# Division by zero in floating point is IEEE 754 (Annex F), not undefined: the init test that
+# makes k_alpha (24) overflow to Inf on purpose relies on it, so float-divide-by-zero is not
+# enabled; the step's own "no division by zero" is checked with fenv in the tests.
+RT_SAN := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g -O1
+$(RT_DIR)/asan-%: $(RT_LIB_SRC) $(RT_HDRS) $(RT_TEST_SRC) runtime/tests/test_runtime.c runtime/tests/golden.c $(RT_GEN_HDRS)
+	@mkdir -p $(RT_DIR)/asan-$*.d
+	clang $(RT_STRICT) $(RT_SAN) $(call rt_prec_flag,$*) $(RT_INC) $(RT_LIB_SRC) $(RT_TEST_SRC) runtime/tests/test_runtime.c -lm -o $@
+	clang $(RT_STRICT) $(RT_SAN) $(call rt_prec_flag,$*) $(RT_INC) $(RT_LIB_SRC) $(RT_TEST_SRC) runtime/tests/golden.c -lm -o $@.d/golden
+runtime-asan: $(DEPS_STAMP) $(RT_DIR)/asan-double $(RT_DIR)/asan-float
+	@set -e -o pipefail; for p in double float; do \
+	  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 $(RT_DIR)/asan-$$p; \
+	  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 $(RT_DIR)/asan-$$p.d/golden | tail -n 1; \
+	done; echo "runtime-asan: ASan+UBSan clean (double, float)"
+
+# --- valgrind memcheck (gcc -O1 -g) --------------------------------------------------------
+$(RT_DIR)/vg-%: $(RT_LIB_SRC) $(RT_HDRS) $(RT_TEST_SRC) runtime/tests/test_runtime.c $(RT_GEN_HDRS)
+	gcc $(RT_STRICT) -O1 -g $(call rt_prec_flag,$*) $(RT_INC) $(RT_LIB_SRC) $(RT_TEST_SRC) runtime/tests/test_runtime.c -lm -o $@
+runtime-valgrind: $(DEPS_STAMP) $(RT_DIR)/vg-double $(RT_DIR)/vg-float
+	@set -e -o pipefail; for p in double float; do \
+	  valgrind -q --error-exitcode=3 --leak-check=full --errors-for-leak-kinds=all $(RT_DIR)/vg-$$p | tail -n 1; \
+	done; echo "runtime-valgrind: memcheck clean (double, float)"
+
+# --- the closed-loop demo (exits 1 unless the position error shrank) ------------------------
+$(RT_DIR)/demo-%: $(RT_LIB_SRC) $(RT_HDRS) runtime/examples/closed_loop_demo.c
+	@mkdir -p $(RT_DIR)
+	gcc $(RT_STRICT) -O2 $(call rt_prec_flag,$*) -Igenerated -Iruntime $(RT_LIB_SRC) runtime/examples/closed_loop_demo.c -lm -o $@
+runtime-demo: $(DEPS_STAMP) $(RT_DIR)/demo-double $(RT_DIR)/demo-float
+	$(RT_DIR)/demo-double
+	@set -o pipefail; $(RT_DIR)/demo-float | tail -n 2
+
+# --- CMake: what a flight stack's add_subdirectory sees -------------------------------------
+runtime-cmake: $(DEPS_STAMP)
+	@set -e; for p in double float; do \
+	  opt=OFF; [ $$p = double ] || opt=ON; d=$(RT_DIR)/cmake-$$p; \
+	  cmake -S . -B $$d -DVTOLGEN_FLOAT=$$opt -DVTOLGEN_BUILD_EXAMPLES=ON -DCMAKE_BUILD_TYPE=Release >$$d.log 2>&1 || { cat $$d.log; exit 1; }; \
+	  cmake --build $$d >>$$d.log 2>&1 || { cat $$d.log; exit 1; }; \
+	  test -f $$d/libvtolgen_runtime.a; \
+	  $$d/vtolgen_closed_loop_demo > $$d.demo.log || { cat $$d.demo.log; exit 1; }; tail -n 1 $$d.demo.log; \
+	  echo "runtime-cmake: $$p: libvtolgen_runtime.a + demo built by CMake"; \
+	done
+
+# --- Cortex-M4F on QEMU mps2-an386: golden vectors and C tests in float ---------------------
+RT_ARM := $(RT_DIR)/arm
+RT_ARM_SRC := runtime/arm/startup.c runtime/arm/semihost.c
+RT_ARM_FLAGS := $(RT_STRICT) -O2 $(ARM_CPU) -DVTOLGEN_FLOAT -DVTOLGEN_SEMIHOSTING -ffunction-sections -fdata-sections
+$(RT_ARM)/%.elf: $(RT_LIB_SRC) $(RT_HDRS) $(RT_TEST_SRC) $(RT_ARM_SRC) runtime/arm/mps2_an386.ld runtime/tests/%.c $(RT_GEN_HDRS) $(DEPS_STAMP)
+	@mkdir -p $(RT_ARM)
+	$(ARM_CC) $(RT_ARM_FLAGS) $(RT_INC) -Iruntime/arm $(RT_LIB_SRC) $(RT_TEST_SRC) $(RT_ARM_SRC) runtime/tests/$*.c $(ARM_LD) -lm -o $@
+
+# the library objects alone, with -fstack-usage and the call graph, for the report
+runtime-arm-objs: $(RT_LIB_SRC) $(RT_HDRS) $(DEPS_STAMP)
+	@mkdir -p $(RT_ARM)/lib && rm -f $(RT_ARM)/lib/*
+	@set -e; for src in $(RT_LIB_SRC); do \
+	  $(ARM_CC) $(RT_STRICT) -O2 $(ARM_CPU) -DVTOLGEN_FLOAT -Igenerated -Iruntime -fstack-usage -fcallgraph-info=su \
+	    -c $$src -o $(RT_ARM)/lib/$$(basename $$src .c).o; done
+.PHONY: runtime-arm-objs
+
+runtime-qemu: $(RT_ARM)/golden.elf $(RT_ARM)/test_runtime.elf runtime-arm-objs $(STAMP)
+	@set -e; for prog in golden test_runtime; do \
+	  echo "runtime-qemu: $$prog.elf on $(QEMU) (timeout $(QEMU_TIMEOUT) s)"; \
+	  rc=0; timeout $(QEMU_TIMEOUT) $(QEMU) -kernel $(RT_ARM)/$$prog.elf > $(RT_ARM)/$$prog.log 2>&1 || rc=$$?; \
+	  if [ $$rc != 0 ]; then cat $(RT_ARM)/$$prog.log; echo "runtime-qemu: $$prog failed (exit $$rc; 124 = timeout)"; exit 1; fi; \
+	  grep -v '^FAIL' $(RT_ARM)/$$prog.log | tail -n 4; \
+	  tail -n 1 $(RT_ARM)/$$prog.log | grep -Eq '^[0-9]+ passed, 0 failed$$'; \
+	done
+	@echo "runtime-qemu: Cortex-M4F library objects (float, -O2):"
+	@$(PY) runtime/arm/stack_report.py $(RT_ARM)/lib --size arm-none-eabi-size
+	@arm-none-eabi-size $(RT_ARM)/golden.elf | sed 's/^/  /'
+
+arm: runtime-qemu
