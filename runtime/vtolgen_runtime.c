@@ -162,15 +162,24 @@ static vtolgen_rt_status validate(const vtolgen_rt_params *prm, vtolgen_params *
   return VTOLGEN_RT_OK;
 }
 
-/* Section 4, step 3: scale v radially onto the sphere of radius rho if it is outside. */
+/* Section 4, step 3: if ||v|| > rho, v <- (v / ||v||) rho. Computed on u = v / max|v_j|
+ * (|u_j| <= 1): no square, product or factor can overflow or be subnormal, so the result
+ * has a relative error of a few epsilon for any finite v (the factor rho / ||v|| of a huge v
+ * would be subnormal and lose most of its digits). NaN or Inf in v: left unchanged, for the
+ * caller's finiteness check. */
 static void clip_to_ball(vtg_real v[3], vtg_real rho)
 {
-  vtg_real n = norm3_scaled(v);
-  if (n > rho) {  /* false for NaN: left for the caller's finiteness check */
-    vtg_real s = rho / n;
-    v[0] *= s;
-    v[1] *= s;
-    v[2] *= s;
+  vtg_real s = VTG_FMAX(VTG_FMAX(VTG_FABS(v[0]), VTG_FABS(v[1])), VTG_FABS(v[2]));
+  vtg_real u0, u1, u2, m;
+  if (!isfinite(v[0]) || !isfinite(v[1]) || !isfinite(v[2]) || s == ZERO) return;
+  u0 = v[0] / s;
+  u1 = v[1] / s;
+  u2 = v[2] / s;
+  m = VTG_SQRT(u0 * u0 + u1 * u1 + u2 * u2);  /* ||v|| = s m, 1 <= m <= sqrt(3) */
+  if (m > rho / s) {                          /* ||v|| > rho; rho / s may round to 0 or Inf */
+    v[0] = (u0 / m) * rho;
+    v[1] = (u1 / m) * rho;
+    v[2] = (u2 / m) * rho;
   }
 }
 

@@ -63,9 +63,11 @@
  *     2. explicit Euler with zero-order hold: c_i = theta_i_hat_k + dt * theta_i_dot;
  *     3. radial clip: with rho_i = (delta_i + eps_alpha) * (1 - VTOLGEN_RT_CLIP_SHRINK),
  *        delta_1 = delta_a + k_theta, delta_2 = delta_a, delta_3 = delta_b:
- *        theta_i_hat_{k+1} = c_i                   if ||c_i|| <= rho_i,
- *                            c_i * (rho_i/||c_i||) otherwise.
- *        (||.|| is computed scaled by max|c_ij| so it cannot overflow.)
+ *        with s = max_j |c_ij|, u = c_i / s, m = sqrt(u_1^2 + u_2^2 + u_3^2) (= ||c_i|| / s):
+ *        theta_i_hat_{k+1} = (u / m) * rho_i   if m > rho_i / s   (i.e. ||c_i|| > rho_i),
+ *                            c_i               otherwise (also for c_i = 0).
+ *        (Scaled so that nothing overflows or becomes subnormal for any finite c_i;
+ *        verify/runtime_binding.py euler_clip does these same operations.)
  *   Why: explicit Euler is what a fixed-rate loop does and costs one multiply-add per
  *   component; the smooth projection (22)-(26) keeps ||theta_hat|| < delta + eps_alpha only in
  *   continuous time, and one Euler step with a large dt * theta_dot can leave that ball. The

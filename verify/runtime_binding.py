@@ -79,14 +79,19 @@ def clip_radii(cfg, dtype=np.float64):
 
 
 def euler_clip(est, est_dot, dt, rho):
-    """One discrete adaptation step (header, section 4) in numpy: est + dt est_dot, each of
-    theta1..3 scaled radially back onto its sphere rho_i when outside."""
-    nxt = np.asarray(est, dtype=float) + dt * np.asarray(est_dot, dtype=float)
+    """One discrete adaptation step (header, section 4) in numpy float64: est + dt est_dot,
+    then each of theta1..3 scaled radially back onto its sphere rho_i when outside, with the
+    same operations in the same order as the C (so a double runtime matches it bitwise)."""
+    nxt = np.asarray(est, dtype=np.float64) + np.float64(dt) * np.asarray(est_dot, dtype=np.float64)
     for i in range(3):
-        block = nxt[3 * i:3 * i + 3]
-        n = np.linalg.norm(block)
-        if n > rho[i]:
-            nxt[3 * i:3 * i + 3] = block * (rho[i] / n)
+        c = nxt[3 * i:3 * i + 3]
+        s = max(max(abs(c[0]), abs(c[1])), abs(c[2]))
+        if not np.all(np.isfinite(c)) or s == 0:
+            continue
+        u = c / s
+        m = np.sqrt((u[0] * u[0] + u[1] * u[1]) + u[2] * u[2])
+        if m > rho[i] / s:
+            nxt[3 * i:3 * i + 3] = (u / m) * rho[i]
     return nxt
 
 

@@ -22,9 +22,8 @@
  * normalize q with the same operations), compiled by the same compiler at -O2 without FP
  * contraction (-std=c99): the results are identical, so no tolerance. */
 #define GOLDEN_TOL VTG_R(0.0)
-/* when the clip is active, C scales by a norm computed scaled (norm3_scaled), numpy by
- * np.linalg.norm: a few ulps apart */
-#define GOLDEN_NEXT_TOL (VTG_R(4.0) * DBL_EPSILON)
+/* euler_clip (numpy) does the C's operations in the same order: identical */
+#define GOLDEN_NEXT_TOL VTG_R(0.0)
 #endif
 
 /* max|y - e| / max|e| over n numbers (0 if identical, Inf if e = 0 and y != 0) */

@@ -603,6 +603,29 @@ static void test_estimates_api(tio_counts *c)
             && norm3(got.theta1) > prm.cfg.delta_a + prm.cfg.k_theta, "estimates", "outside: clipped onto the sphere");
   tio_check(c, memcmp(got.theta2, e.theta2, sizeof e.theta2) == 0
             && memcmp(got.theta3, e.theta3, sizeof e.theta3) == 0, "estimates", "inside: kept");
+  {  /* huge vectors (the fuzz reproducer runtime/fuzz/crashes/clip_denormal_scale): small
+      * balls, components near the largest finite value, one and three of them */
+    vtolgen_rt small;
+    vtolgen_rt_params sp = prm;
+    vtolgen_estimates h, hg;
+    vtg_real r2;
+    int ok = 1, t;
+    sp.cfg.delta_a = VTG_R(0.03125);
+    sp.cfg.eps_alpha = VTG_R(0.009375);
+    sp.cfg.k_theta = VTG_R(0.0625);
+    r2 = sp.cfg.delta_a + sp.cfg.eps_alpha;
+    ok &= vtolgen_rt_init(&small, &sp) == VTOLGEN_RT_OK;
+    for (t = 0; t < 2; ++t) {
+      memset(&h, 0, sizeof h);
+      h.theta2[0] = HUGE_GAIN * VTG_R(2.0) * (ONE - VTG_R(1e-6));
+      if (t) { h.theta2[1] = h.theta2[0]; h.theta2[2] = -h.theta2[0]; }
+      ok &= vtolgen_rt_set_estimates(&small, &h) == VTOLGEN_RT_OK;
+      vtolgen_rt_get_estimates(&small, &hg);
+      ok &= norm3(hg.theta2) <= r2 && norm3(hg.theta2) >= r2 * (ONE - VTG_R(16.0) * VTOLGEN_RT_CLIP_SHRINK);
+      ok &= t == 0 || (hg.theta2[0] == hg.theta2[1] && hg.theta2[0] == -hg.theta2[2]);
+    }
+    tio_check(c, ok, "estimates", "huge vectors: clipped onto the sphere, direction kept");
+  }
   e.theta3[1] = (vtg_real)NAN;
   tio_check(c, vtolgen_rt_set_estimates(&rt, &e) == VTOLGEN_RT_ERR_ESTIMATES, "estimates", "NaN rejected");
   vtolgen_rt_get_estimates(&rt, &e);
