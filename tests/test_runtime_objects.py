@@ -1,4 +1,9 @@
-"""The float build performs no double-precision operation (DESIGN.md, "The bar for C"):
+"""The objects of runtime/ and generated/ as a Cortex-M4F links them (DESIGN.md, "The bar for C").
+
+No mutable global or static state and no heap: no symbol in .data or .bss (nm: D, d, B, b,
+C), no call to malloc/calloc/realloc/free.
+
+The float build performs no double-precision operation:
 runtime/ and generated/ compiled for Cortex-M4F (arm-none-eabi-gcc -mcpu=cortex-m4 -mthumb
 -mfpu=fpv4-sp-d16 -mfloat-abi=hard, -DVTOLGEN_FLOAT, strict flags) reference, per `nm -u`, no
 software-double helper (__aeabi_d*, __aeabi_*2d, libgcc's *df* routines) and no double libm
@@ -60,6 +65,23 @@ def test_float_build_references_no_double_symbol(src, tmp_path):
     # it does use single-precision math where it needs it (the check looks at real objects)
     if src.name in ("vtolgen_runtime.c", "vtolgen_controller.c"):
         assert "sqrtf" in und, sorted(und)
+
+
+HEAP = {"malloc", "calloc", "realloc", "free", "aligned_alloc", "posix_memalign", "sbrk", "_sbrk"}
+
+
+@pytest.mark.parametrize("src", sources(), ids=lambda p: p.name)
+def test_no_mutable_static_state_and_no_heap(src, tmp_path):
+    obj = tmp_path / (src.stem + ".o")
+    cmd = [ARM_CC, *STRICT, "-O2", *ARM_FLAGS, "-DVTOLGEN_FLOAT", f"-I{GENERATED}",
+           f"-I{RUNTIME}", "-c", str(src), "-o", str(obj)]
+    assert subprocess.run(cmd, capture_output=True).returncode == 0
+    rows = subprocess.run([ARM_NM, str(obj)], capture_output=True, text=True, check=True).stdout
+    symbols = [line.split() for line in rows.splitlines() if line.strip()]
+    mutable = [s for s in symbols if len(s) == 3 and s[1] in "DdBbCc"]
+    assert mutable == [], f"{src.name}: mutable static data {mutable}"
+    assert not HEAP & {s[-1] for s in symbols if s[-2] == "U"}, f"{src.name} uses the heap"
+    assert any(len(s) == 3 and s[1] == "T" for s in symbols)  # it did define code
 
 
 def test_the_check_bites_on_double_math(tmp_path):
