@@ -197,7 +197,7 @@ def gain_conditions(cfg):
     from . import gains
     eps_q, interval = gains.eps_q_choice(cfg)
     mu3 = float(gains.mu_d3_bar_59(cfg))
-    return {"eps_q_interval": list(interval) if interval else None,
+    return {"eps_q_interval": [float(a) for a in interval] if interval else None,
             "conditions_62_63": interval is not None,
             "mu_d3_bar_59": mu3, "mu_d3_bar_below_g": mu3 < cfg.values["gravity"]}
 

@@ -17,8 +17,11 @@ R_c' and R_c'' need A' and A''; as in the paper they are computed along the mode
 disturbance: e_v' = g e3 - (f/m) R e3 - x_d'', e_v'' = -(f'/m) R e3 - (f/m) R S(Omega) e3 - x_d''',
 f' = -A' . R e3 - A . R S(Omega) e3 (the accelerations are not measured).
 
-No integral action: under a constant force F_d the position error settles at a non-zero offset
-(about F_d / k_x); that is the controller of the paper, not a tuning defect.
+No integral action: under a constant force F_d the position error settles at a non-zero offset;
+that is the controller of the paper, not a tuning defect. The offset is of the order of F_d / k_x
+but not equal to it: the model used for R_c' predicts an acceleration g e3 - (f/m) R e3 that F_d
+cancels in reality, so Omega_c != 0 at rest and the attitude settles where k_R e_R balances the
+resulting e_Omega (tests/test_sim_peers.py shows both).
 
 Fair tuning (verify/peers/common.py): k_x = m K_p, k_v = m K_v per axis (the adaptive
 controller's translational loop with theta1_hat frozen), k_Omega = J (K_q/2 + K_w/J) and

@@ -1,0 +1,19 @@
+# mk/sim.mk — the closed-loop simulation (issue 5): verify/sim*.py, verify/scenarios.py, verify/peers/.
+# `make sim`       every scenario x controller x gain set: out/sim/{results.json,comparison.md,*.png}
+# `make sim-quick` the same with durations / 8 (a smoke test of the pipeline, ~1 min)
+# `make sim-docs`  `make sim` and copy the tables into docs/simulation.md, two plots to docs/img/
+# The short Theorem 1 tests are tests/test_sim_*.py, run by `make test` (pytest).
+SIM_OUT ?= out/sim
+SIM_CONFIG ?= configs/default.toml
+SIM_RATE ?= 500
+
+.PHONY: sim sim-quick sim-docs
+
+sim: $(STAMP) $(DEPS_STAMP)
+	$(VTOLGEN) sim --all --config $(SIM_CONFIG) --rate $(SIM_RATE) --out $(SIM_OUT)
+
+sim-quick: $(STAMP) $(DEPS_STAMP)
+	$(VTOLGEN) sim --all --quick --config $(SIM_CONFIG) --rate $(SIM_RATE) --out $(SIM_OUT)-quick
+
+sim-docs: $(STAMP) $(DEPS_STAMP)
+	$(VTOLGEN) sim --all --update-docs --config $(SIM_CONFIG) --rate $(SIM_RATE) --out $(SIM_OUT)
