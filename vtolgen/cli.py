@@ -10,6 +10,7 @@ import sys
 COMMANDS = {
     "generate": ("vtolgen.derive.generate_cmd", "write generated/ from derive/ (deterministic)"),
     "eval": ("vtolgen.verify.eval_cmd", "evaluate the controller on JSON lines from stdin"),
+    "sim": ("vtolgen.verify.sim_cmd", "closed-loop simulation: scenarios, Theorem 1 checks, peers, plots"),
 }
 
 
