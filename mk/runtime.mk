@@ -25,12 +25,16 @@ rt_prec_flag = $(if $(filter float,$(1)),-DVTOLGEN_FLOAT,)
 .PHONY: runtime runtime-test runtime-lib runtime-ctest runtime-asan runtime-valgrind \
         runtime-golden runtime-demo runtime-cmake runtime-qemu arm
 
-TEST_STEPS += runtime-lib runtime-ctest runtime-golden runtime-asan runtime-valgrind \
-              runtime-demo runtime-cmake runtime-qemu
+RT_TEST_STEPS := runtime-lib runtime-ctest runtime-golden runtime-asan runtime-valgrind \
+                 runtime-demo runtime-cmake runtime-qemu
+TEST_STEPS += $(RT_TEST_STEPS)
+# The top Makefile includes mk/*.mk after its `test:` rule, whose prerequisite list
+# $(TEST_STEPS) is expanded when that line is read (still empty then): name the steps as
+# prerequisites of `test` here too, so they run whatever the include order.
+test: $(RT_TEST_STEPS)
 
 runtime: runtime-lib
-runtime-test: runtime-lib runtime-ctest runtime-golden runtime-asan runtime-valgrind runtime-demo \
-              runtime-cmake runtime-qemu
+runtime-test: $(RT_TEST_STEPS)
 
 # --- headers the tests include, computed at test time (never committed) ------------------
 $(RT_DIR)/vtolgen_test_params.h: configs/default.toml runtime/tests/gen_vectors.py $(STAMP)
