@@ -418,6 +418,8 @@ def formula_rows():
             lambda T, e: _concat(T["u_t"], T["Q_d"]), kind="definition"))
     add(Row("17-19", "17-19", "Phi(mu_d) (19) is the derivative map: beta = Phi mu_d' (Lemma 2)",
             lambda e, v: M.Phi_19(e["mu_d"], e["u_t"], e["c1"]), lambda T, e: T["Phi_AD"]))
+    add(Row("30", "30", "phi(u) = dz(u)/du, z of (29)",
+            lambda e, v: M.phi_30(_args_phi30(e)), lambda T, e: T["dz"](_args_phi30(T)), pure=True))
     add(Row("35", "35", "virtual control mu_d",
             lambda e, v: M.mu_d_35(e["r_d2"], e["theta1"], e["p_t"], e["v_t"], e["P"]),
             lambda T, e: T["mu_d"], kind="definition"))
@@ -459,8 +461,6 @@ def formula_rows():
     add(Row("60", "60", "||Phi(mu_d)||_F in closed form",
             lambda e, v: M.Phi_frobenius_60(e["u_t"], e["mu_d"][:, 2], e["g"]),
             lambda T, e: T["Phi_frobenius"], kind="identity"))
-    add(Row("30", "30", "phi(u) = dz(u)/du, z of (29)",
-            lambda e, v: M.phi_30(_args_phi30(e)), lambda T, e: T["dz"](_args_phi30(T)), pure=True))
     # appendix
     add(Row("73", "73", "f_phi(u, v) = d(phi(u) v)/du",
             lambda e, v: M.f_phi_73(*_pairs_phi(e)),
@@ -636,10 +636,11 @@ def run(points=DEFAULT_POINTS, seed=2011, configs=None, proofs=True):
         T, Pe = truth_env(cfg, smp), paper_env(cfg, smp)
         active = [r for r in rows if r.where is None or r.where(cfg)]
         envs[label] = (T, Pe, active)
-        per[label] = {"iso_" + v: {r.id: _row_error(r, T, T, v) for r in active}
-                      for v in VARIANTS}
-        per[label]["margin"] = {r.id: _margin(r, T) for r in active if r.kind == "inequality"}
         d1 = cfg.values["delta_a"] + cfg.values["k_theta"]
+        per[label] = {"inactive": np.linalg.norm(smp["E"][:, 0:3], axis=1) <= d1}
+        per[label].update({"iso_" + v: {r.id: _row_error(r, T, T, v) for r in active}
+                           for v in VARIANTS})
+        per[label]["margin"] = {r.id: _margin(r, T) for r in active if r.kind == "inequality"}
         meta.append({"label": label, "points": points,
                      "active_theta1": int(np.sum(np.linalg.norm(smp["E"][:, 0:3], axis=1) > d1)),
                      **{key: cfg.values[key] for key in ("k1", "kv", "k_theta", "gamma_q",
@@ -660,6 +661,7 @@ def run(points=DEFAULT_POINTS, seed=2011, configs=None, proofs=True):
                 return "corrected"
             per[label]["only_" + E] = _chain(active, T, Pe, variant_of)
     results = [_classify(row, per, errata) for row in rows]
+    _check_root_causes(results, rows, configs[0][1], min(points, 300), seed)
     if proofs:
         from . import proofs as proofs_mod
         results += proofs_mod.results()
@@ -683,6 +685,40 @@ def _worst(per, mode, row_id):
         if e[k] > w or where is None:
             w, where = float(e[k]), (label, k)
     return w, where, n
+
+
+def _check_root_causes(results, rows, cfg0, points, seed):
+    """An erratum's root cause may name parameter values at which the slip is invisible
+    (paper.CORRECTIONS[id]['vanishes_when']): re-run that row, with exact inputs, on the first
+    configuration changed accordingly, and record whether the printed formula then agrees."""
+    by_id = {r.id: r for r in rows}
+    for res in results:
+        c = by_id[res["id"]].correction
+        if res["verdict"] != "erratum" or not c or not c.get("vanishes_when"):
+            continue
+        res["vanishes_when"] = []
+        for change in c["vanishes_when"]:
+            cfg = cfg0.replace(**change)
+            smp = sample(cfg, points, seed + 9973)
+            T = truth_env(cfg, smp)
+            e = float(np.max(_row_error(by_id[res["id"]], T, T, "read")))
+            res["vanishes_when"].append({"change": change, "max_rel_err": e,
+                                         "agrees": bool(e <= TOL)})
+            if e > TOL:
+                res["status"] = "fail"   # the stated root cause is not borne out
+
+
+def _worst_inactive(per, row_id):
+    """Worst chained (read) error over the states where the projection of theta1_hat is
+    inactive (eta1 = 0); None for rows not evaluated once per state."""
+    w = None
+    for res in per.values():
+        e = res["chain_read"].get(row_id)
+        m = res["inactive"]
+        if e is None or e.shape != m.shape:
+            return None
+        w = max(w or 0.0, float(np.max(e[m], initial=0.0)))
+    return w
 
 
 def _classify(row, per, errata):
@@ -721,6 +757,7 @@ def _classify(row, per, errata):
         "max_rel_err": g("chain_printed"),
         "max_rel_err_corrected": corrected,
         "max_rel_err_read": g("chain_read"),
+        "max_rel_err_read_inactive": _worst_inactive(per, row.id),
         "isolated": {"printed": g("iso_printed"), "read": g("iso_read"),
                      "corrected": g("iso_corrected")},
         "worst_at": {"config": err[decisive][1][0], "state": err[decisive][1][1]}

@@ -95,7 +95,7 @@ def gain_conditions(cfg):
 def lyapunov_config(base):
     """A configuration where (62)-(63) hold: `base` with K_q scaled up (its shape kept) until
     lambda_min(K_q) is 1.5 times the bound (63) requires it to exceed."""
-    g0 = gain_conditions(base.replace(K_q=np.eye(3) * 0.0 + np.eye(3)))
+    g0 = gain_conditions(base.replace(K_q=np.eye(3)))
     if not g0.get("eps_q"):
         raise ValueError("lyapunov config: delta_mud <= 0 for the base configuration")
     need = np.max(np.linalg.eigvalsh(np.eye(3) - g0["Delta_q"]))  # Delta_q = K_q - need I here

@@ -797,6 +797,7 @@ READINGS = {
 CORRECTIONS = {
     "82": {
         "function": "g_tau2_82_corrected",
+        "vanishes_when": [{"kv": 1.0}],   # checked by the audit: the printed (82) then agrees
         "wrong": "the term -k_v^2 phi(v~)^2 inside the k_theta/gamma_theta1 bracket; the "
                  "exponent of k_v must be 1",
         "root_cause": (
@@ -809,8 +810,11 @@ CORRECTIONS = {
             "controller only through g_alpha (84), which carries the factor eta1: it matters "
             "only when the projection of theta1_hat is active (||theta1_hat|| > delta_a + "
             "k_theta)."),
-        "printed_latex": (r"g_{\tau_2} = \Gamma_v - \frac{k_\theta}{\gamma_{\theta_1}}\Big(f_\phi(\tilde v, f_{\tilde v_1})"
-                          r" - k_v^2\,\phi(\tilde v)^2 + \phi(\tilde v)\, g_{\tilde\mu}\Big) + \gamma_q\Big(\dots\Big)"),
+        "printed_latex": (
+            r"g_{\tau_2} = \Gamma_v - \frac{k_\theta}{\gamma_{\theta_1}}\Big(f_\phi(\tilde v, f_{\tilde v_1})"
+            r" - k_v^2\,\phi(\tilde v)^2 + \phi(\tilde v)\, g_{\tilde\mu}\Big)"
+            r" + \gamma_q\Big(f_\phi\big(\tilde v, K_v\Phi(\mu_d)^T\tilde q\big)"
+            r" + \phi(\tilde v) K_v Z_2(\mu_d,\tilde q)\, g_{\mu_d} + \phi(\tilde v) K_v \Phi(\mu_d)^T g_{\tilde q}\Big)"),
         "corrected_latex": (
             r"g_{\tau_2} = \Gamma_v - \frac{k_\theta}{\gamma_{\theta_1}}\Big(f_\phi(\tilde v, f_{\tilde v_1})"
             r" - k_v\,\phi(\tilde v)^2 + \phi(\tilde v)\, g_{\tilde\mu}\Big)"
