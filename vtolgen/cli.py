@@ -11,6 +11,7 @@ COMMANDS = {
     "generate": ("vtolgen.derive.generate_cmd", "write generated/ from derive/ (deterministic)"),
     "eval": ("vtolgen.verify.eval_cmd", "evaluate the controller on JSON lines from stdin"),
     "sim": ("vtolgen.verify.sim_cmd", "closed-loop simulation: scenarios, Theorem 1 checks, peers, plots"),
+    "audit": ("vtolgen.verify.audit_cmd", "check the paper's printed derivations against AD: verdicts, errata"),
 }
 
 
