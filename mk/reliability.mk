@@ -74,3 +74,14 @@ fuzz-merge: $(REL_BUILD)/fuzz-double $(REL_BUILD)/fuzz-float
 	$(REL_BUILD)/fuzz-double -merge=1 -max_len=$(FUZZ_MAX_LEN) $(REL_BUILD)/merged runtime/fuzz/corpus \
 	  $(wildcard $(REL_BUILD)/corpus-double) $(wildcard $(REL_BUILD)/corpus-float)
 	cp -n $(REL_BUILD)/merged/* runtime/fuzz/corpus/ 2>/dev/null || true
+
+# --- soak (verify/soak.py drives runtime/soak/soak.c, the float runtime in the loop) ----------
+soak: $(STAMP) $(DEPS_STAMP)
+	$(PY) -m vtolgen.verify.soak long --json $(REL_BUILD)/soak-long.json
+
+soak-short: $(STAMP) $(DEPS_STAMP)
+	$(PY) -m vtolgen.verify.soak short --json $(REL_BUILD)/soak-short.json
+
+# --- determinism: runs, instances, -O0/-O2, gcc/clang (bound: 0 ulp; docs/reliability.md) ---
+reliability-determinism: $(STAMP) $(DEPS_STAMP)
+	$(PY) -m vtolgen.verify.soak determinism --json $(REL_BUILD)/determinism.json
