@@ -12,6 +12,7 @@ COMMANDS = {
     "eval": ("vtolgen.verify.eval_cmd", "evaluate the controller on JSON lines from stdin"),
     "sim": ("vtolgen.verify.sim_cmd", "closed-loop simulation: scenarios, Theorem 1 checks, peers, plots"),
     "audit": ("vtolgen.verify.audit_cmd", "check the paper's printed derivations against AD: verdicts, errata"),
+    "bench": ("vtolgen.verify.bench_cmd", "speed, size and accuracy against the hand-written C, CasADi and numpy"),
 }
 
 
