@@ -346,7 +346,10 @@ vtolgen_rt_status vtolgen_rt_step(vtolgen_rt *self, const vtolgen_state *state,
     e[2] = self->prm.cfg.gravity - mu_d[2];
     u_t = norm3_scaled(e);                      /* (14) */
   }
-  c1 = u_t + self->prm.cfg.gravity - mu_d[2];   /* (19) */
+  {  /* c_1 of (19) without cancellation, as derive/chain.py c1_19: u_t^2 = mu1^2 + mu2^2 + a^2 */
+    vtg_real a = self->prm.cfg.gravity - mu_d[2];
+    c1 = a >= ZERO ? u_t + a : (mu_d[0] * mu_d[0] + mu_d[1] * mu_d[1]) / (u_t - a);  /* u_t - a > 0 */
+  }
   if (!(u_t > tol_g) || !(c1 > tol_g)) return fallback(self, out, VTOLGEN_RT_ERR_SINGULAR);
 
   vtolgen_controller(&self->x, &self->est, setpoint, &self->par, &self->out);

@@ -95,8 +95,9 @@
  *     ERR_QUAT_NORM        | ||q|| - 1 | > VTOLGEN_RT_QUAT_TOL (within it q is normalized)
  *     ERR_SINGULAR         the extraction singularity (13): u_t <= VTOLGEN_RT_SINGULAR_TOL*g
  *                          or c_1 <= VTOLGEN_RT_SINGULAR_TOL*g (section 6); checked on mu_d
- *                          (35) BEFORE the generated code divides by u_t and c_1, and again
- *                          on the generated u_t and c_1
+ *                          (35) BEFORE the generated code divides by u_t and c_1 (c_1
+ *                          evaluated without cancellation), and again on the generated u_t
+ *                          and c_1
  *     ERR_OUTPUT           a generated output, or an updated estimate, is not finite
  *   On every error the estimates are untouched and *out is the defined fallback:
  *     mu_d = 0, u_t = g, thrust = m g (hover thrust), c1 = 2 g, q_d = q_tilde = (1, 0, 0, 0),
@@ -140,12 +141,15 @@ extern "C" {
 #define VTOLGEN_RT_INPUT_MAX VTG_R(1e6)     /* |component| above this: ERR_STATE/SETPOINT;
                                              * keeps (1 + |x|^2)^(3/2) of (30) finite in float */
 #ifdef VTOLGEN_FLOAT
-/* c_1 and u_t are differences of terms of size ~g: in float their absolute rounding error
- * is ~1e-6 g, so a threshold of 1e-4 g keeps their relative error below 1% at the threshold. */
+/* c_1 / (2 u_t) = q_d0^2 of (15): c_1 -> 0 is a desired attitude that turns upside down, and
+ * Phi of (19) grows like 1/(u_t^2 c_1). In float the step gives up at c_1 = 1e-4 g (a desired
+ * tilt within ~1 deg of inverted, Phi ~1e4 times its hover size), where the float chain's
+ * relative error, 3e-6 at ordinary states, would be amplified by that factor. */
 #define VTOLGEN_RT_SINGULAR_TOL VTG_R(1e-4)
 #define VTOLGEN_RT_CLIP_SHRINK (VTG_R(8.0) * FLT_EPSILON)
 #else
-#define VTOLGEN_RT_SINGULAR_TOL VTG_R(1e-9) /* the same as `vtolgen eval` (verify/eval_cmd.py) */
+#define VTOLGEN_RT_SINGULAR_TOL VTG_R(1e-9) /* the same as `vtolgen eval` (verify/eval_cmd.py):
+                                             * a desired tilt within ~0.005 deg of inverted */
 #define VTOLGEN_RT_CLIP_SHRINK (VTG_R(8.0) * DBL_EPSILON)
 #endif
 /* Relative asymmetry |A_ij - A_ji| <= VTOLGEN_RT_SYM_TOL * max|A| accepted in the matrices
