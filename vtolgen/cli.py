@@ -10,6 +10,7 @@ import sys
 COMMANDS = {
     "generate": ("vtolgen.derive.generate_cmd", "write generated/ from derive/ (deterministic)"),
     "eval": ("vtolgen.verify.eval_cmd", "evaluate the controller on JSON lines from stdin"),
+    "gains": ("vtolgen.verify.gains_cmd", "Theorem 1's gain conditions with margins, the hover linearization, a gain search"),
     "sim": ("vtolgen.verify.sim_cmd", "closed-loop simulation: scenarios, Theorem 1 checks, peers, plots"),
     "audit": ("vtolgen.verify.audit_cmd", "check the paper's printed derivations against AD: verdicts, errata"),
     "bench": ("vtolgen.verify.bench_cmd", "speed, size and accuracy against the hand-written C, CasADi and numpy"),
