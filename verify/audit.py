@@ -420,6 +420,15 @@ def formula_rows():
             lambda e, v: M.Phi_19(e["mu_d"], e["u_t"], e["c1"]), lambda T, e: T["Phi_AD"]))
     add(Row("30", "30", "phi(u) = dz(u)/du, z of (29)",
             lambda e, v: M.phi_30(_args_phi30(e)), lambda T, e: T["dz"](_args_phi30(T)), pure=True))
+    add(Row("32", "32", "v~' = mu~ + mu_d + theta1~ + theta1_hat + k_theta z(v~) - r''",
+            lambda e, v: M.v_t_dot_32(e["mu_t"], e["mu_d"], e["theta1_tilde"], e["theta1"], e["v_t"],
+                                      e["r_d2"], e["P"]),
+            lambda T, e: T["v_t_dot"]))
+    add(Row("33-34", "33-34", "theta1~' = -k_theta phi(v~) theta1~ + tau1 - theta1_hat', tau1 (34)",
+            lambda e, v: M.theta1_tilde_dot_33(
+                e["v_t"], e["theta1_tilde"],
+                M.tau1_34(e["v_t"], e["mu"], e["theta1"], e["r_d2"], e["P"]), e["theta1_dot"], e["P"]),
+            lambda T, e: T["theta1_tilde_dot"]))
     add(Row("35", "35", "virtual control mu_d",
             lambda e, v: M.mu_d_35(e["r_d2"], e["theta1"], e["p_t"], e["v_t"], e["P"]),
             lambda T, e: T["mu_d"], kind="definition"))

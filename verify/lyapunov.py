@@ -55,7 +55,8 @@ def V2_66_sx(s, x, est, theta_a):
 
 
 def ad_signals(inputs, s, flats, rates, n):
-    """V1' and V2' by AD (added to the audit's truth Function)."""
+    """V1', V2' and theta1~' (28) by AD (added to the audit's truth Function); theta_a, theta_b
+    are constant."""
     x, est, ref = inputs["x"][1], inputs["est"][1], inputs["ref"][1]
     theta_a = s["theta_a"]
     V1_dot = chain.time_derivative(V1_48_sx(s, est, theta_a), flats, rates)
@@ -69,7 +70,9 @@ def ad_signals(inputs, s, flats, rates, n):
     rates2 = [chain.STATE.flatten_sx(xdot), chain.ESTIMATES.flatten_sx(estdot),
               chain.REFERENCE.flatten_sx(refdot)]
     V2_dot = chain.time_derivative(V2_66_sx(s, x, est, theta_a), flats, rates2)
-    return {"V1_dot": V1_dot, "V2_dot": V2_dot}
+    theta1_t = theta_a - est["theta1"] - _KTH * chain.z_29(s["v_t"])                    # (28)
+    return {"V1_dot": V1_dot, "V2_dot": V2_dot,
+            "theta1_tilde_dot": chain.time_derivative(theta1_t, flats, rates)}
 
 
 # --- gain conditions (62)-(63) -------------------------------------------------------------

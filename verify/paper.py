@@ -228,6 +228,19 @@ def phi_30(u):
     return sm((1 + dot(u, u)) ** -1.5) * (I3 - Su @ Su)
 
 
+def v_t_dot_32(mu_t, mu_d, theta1_tilde, theta1, v_t, r_d2, P):
+    """(32): v~' = mu~ + mu_d + theta_a - r'' = mu~ + mu_d + theta1~ + theta1_hat + k_theta z(v~) - r''.
+    [reading, forced: the transcription garbles (31)-(32) over four lines ("v~ = v~",
+    "v~ + mu~ + rho~_a + mu_a - rho~ = 0", "theta_1 + theta_1"); read as above, theta_a
+    replaced by (28)]"""
+    return mu_t + mu_d + theta1_tilde + theta1 + P["kth"] * z_29(v_t) - r_d2
+
+
+def theta1_tilde_dot_33(v_t, theta1_tilde, tau1, theta1_dot, P):
+    """(33): theta1~' = -k_theta phi(v~) theta1~ + tau1 - theta1_hat'."""
+    return -P["kth"] * mv(phi_30(v_t), theta1_tilde) + tau1 - theta1_dot
+
+
 def tau1_34(v_t, mu, theta1, r_d2, P):
     """(34): tau1 = -k_theta phi(v~) (mu + theta1_hat + k_theta z(v~) - r'').
     [reading, forced: the transcription prints theta_1, undefined; read as theta1_hat]"""
@@ -759,6 +772,11 @@ def g_Omega_d_91(mu_d, h_beta1, g_mu_d, Phi, g_hb1, g_q_t, u_t, q_bar, R, v_t, g
 # id (the audit row) -> list of (kind, text); kinds: forced | choice | note (module docstring).
 READINGS = {
     "30": [("note", "the transcription prints \"(u) :=\", the symbol phi is lost")],
+    "32": [("forced", "(31)-(32) are garbled over four lines; read v~' = mu~ + mu_d + theta1~ + "
+                      "theta1_hat + k_theta z(v~) - r'' (theta_a = theta1~ + theta1_hat + "
+                      "k_theta z(v~) by (28))")],
+    "33-34": [("forced", "(34): theta_1 (undefined) read as theta1_hat: tau1 = -k_theta phi(v~) "
+                         "(mu + theta1_hat + k_theta z(v~) - r'')")],
     "35": [("note", "the transcription prints u_d for mu_d")],
     "36": [("note", "the second line \"= f_v1 + theta_2\" is a transcription artefact")],
     "42": [("choice", "\"- theta1_hat\" read as \"- theta1_hat'\": differentiating (35) gives the "
