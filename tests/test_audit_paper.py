@@ -2,7 +2,6 @@
 every equation alike, docs/errata.md is the rendering of the full-size run, and the audit
 reports a formula perturbed on purpose (it can fail)."""
 import itertools
-from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np

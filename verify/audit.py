@@ -25,7 +25,6 @@ does not close.
 """
 import dataclasses
 import functools
-import math
 
 import casadi as ca
 import numpy as np
@@ -33,7 +32,6 @@ import numpy as np
 from vtolgen import DEFAULT_CONFIG
 from vtolgen.derive import chain
 from vtolgen.derive import config as config_mod
-from vtolgen.derive.params import PARAMS
 from vtolgen.derive.projection import eta1_25, eta2_26
 from vtolgen.derive.so3 import quat_inv, quat_mul_2
 

@@ -33,7 +33,6 @@ EXTRA_SYMBOLS = [_K1, _GQ, _GTH1, _KTH, _GTH2, _GTH3, _GV, _IB]
 
 def extra_values(cfg, N):
     v = cfg.values
-    # casadi matrices are column-major: pass the transpose's flat view through DM
     return [v["k1"], v["gamma_q"], v["gamma_theta1"], v["k_theta"], v["gamma_theta2"],
             v["gamma_theta3"], ca.DM(np.asarray(v["Gamma_v"])), ca.DM(np.asarray(v["inertia"]))]
 
@@ -153,26 +152,24 @@ def _v1_49_50(e, v):
     return np.stack(out, axis=1)
 
 
-def _bounds(cfg_conditions, e):
-    c = cfg_conditions(e)
+def _deltas(e):
+    """Delta_v (62), Delta_q (63) of the configuration (gain_conditions, in the env)."""
+    c = e["gain_conditions"]
     return c["Delta_v"], c["Delta_q"]
 
 
 def rows():
     from .audit import Row
 
-    def conditions(e):
-        return e["gain_conditions"]
-
     def ineq64(T, e, v):
-        Dv, Dq = _bounds(conditions, e)
+        Dv, Dq = _deltas(e)
         rhs = paper.V1_dot_bound_64(e["theta1_tilde"], e["v_t"], e["q_t"], e["Omega_t"], Dv, Dq,
                                     e["P"])
         lhs = T["V1_dot"]
         return lhs, rhs, np.abs(lhs) + np.abs(rhs)
 
     def ineq71(T, e, v):
-        Dv, Dq = _bounds(conditions, e)
+        Dv, Dq = _deltas(e)
         rhs = paper.V2_dot_bound_71(e["theta1_tilde"], e["v_t"], e["q_t"], e["Omega_t"], Dv, Dq,
                                     e["P"])
         lhs = T["V2_dot"]
