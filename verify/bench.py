@@ -697,6 +697,7 @@ class StepLib:
 
     def __init__(self, path, precision, prefix="vtolgen_"):
         self.lib = ctypes.CDLL(str(path))
+        self.prefix = prefix
         self.dtype = np.float32 if precision == "float" else np.float64
         self.derive = getattr(self.lib, prefix + "params_derive")
         self.ctrl = getattr(self.lib, prefix + "controller")
@@ -712,10 +713,23 @@ class StepLib:
         return self
 
     def step(self, x, est, ref):
+        """The flat STEP_OUTPUTS (float64 copy)."""
         a = [np.ascontiguousarray(v, self.dtype) for v in (x, est, ref)]
         self.ctrl(a[0].ctypes.data, a[1].ctypes.data, a[2].ctypes.data, self.par.ctypes.data,
                   self.out.ctypes.data)
         return self.out.astype(np.float64)
+
+    def evaluate(self, x, est, ref):
+        """Step outputs and the split (65) f_Omega_d, g_Omega_d: the flat chain.OUTPUTS, as
+        vtolgen.verify.backends.CBackend.evaluate returns them."""
+        sig_fn = getattr(self.lib, self.prefix + "controller_signals")
+        sig_fn.argtypes, sig_fn.restype = [ctypes.c_void_p] * 5, None
+        sig = np.zeros(chain.SIGNALS.size, self.dtype)
+        a = [np.ascontiguousarray(v, self.dtype) for v in (x, est, ref)]
+        sig_fn(a[0].ctypes.data, a[1].ctypes.data, a[2].ctypes.data, self.par.ctypes.data,
+               sig.ctypes.data)
+        return chain.OUTPUTS.pack({**OUT.unpack(self.step(x, est, ref)),
+                                   **chain.SIGNALS.unpack(sig.astype(np.float64))})
 
 
 def step_library(cfg, impl_key, precision):
@@ -724,30 +738,38 @@ def step_library(cfg, impl_key, precision):
         path = cbuild.shared_library(cbuild.generated_sources(), precision)
         return StepLib(path, precision).params(cfg)
     if impl_key == "handc":
-        path = cbuild.shared_library([HANDC / "vtolgen_handc.c"], precision,
-                                     include=[GENERATED, HANDC], tag="bench-handc")
-        return StepLib(path, precision, "vtolgen_handc_").params(cfg)
+        return handc_library(cfg, precision)
     srcs = impl.sources(cfg, precision)
     path = cbuild.shared_library(srcs, precision, include=[GENERATED, srcs[0].parent],
                                  extra_flags=["-w"], tag=f"bench-{impl_key}")
     return StepLib(path, precision).params(cfg)
 
 
-def fieldwise_rel_err(y, ref):
+def handc_library(cfg, precision, printed_82=False):
+    """The hand-written C (verify/handc/) through ctypes; printed_82 builds the appendix's
+    (82) as printed (k_v^2) instead of the corrected k_v."""
+    flags = ["-DVTOLGEN_HANDC_PRINTED_82"] if printed_82 else []
+    path = cbuild.shared_library([HANDC / "vtolgen_handc.c"], precision,
+                                 include=[GENERATED, HANDC], extra_flags=flags,
+                                 tag="bench-handc" + ("-printed82" if printed_82 else ""))
+    return StepLib(path, precision, "vtolgen_handc_").params(cfg)
+
+
+def fieldwise_rel_err(y, ref, layout=OUT):
     """Per output field: ||y - ref||_inf / ||ref||_inf (norm-wise relative error)."""
     out = {}
-    for f in OUT.fields:
-        o = OUT.offsets[f.name]
+    for f in layout.fields:
+        o = layout.offsets[f.name]
         d = float(np.max(np.abs(y[o:o + f.size] - ref[o:o + f.size])))
         s = float(np.max(np.abs(ref[o:o + f.size])))
         out[f.name] = d / s if s > 0 else (0.0 if d == 0 else float("inf"))
     return out
 
 
-def worst_fieldwise(pairs):
-    worst = {f.name: 0.0 for f in OUT.fields}
+def worst_fieldwise(pairs, layout=OUT):
+    worst = {f.name: 0.0 for f in layout.fields}
     for y, ref in pairs:
-        for k, e in fieldwise_rel_err(y, ref).items():
+        for k, e in fieldwise_rel_err(y, ref, layout).items():
             worst[k] = max(worst[k], e)
     return worst
 

@@ -9,7 +9,8 @@
  *        phi(v~) g_f_v1 = phi(v~) (-k_v phi(v~) + g_mu~), i.e. -k_v phi(v~)^2 (as in (81),
  *        which has -k_v phi(v~)^2 f_v2). With k_v != 1 the printed formula is wrong; the
  *        error is inherited by g_alpha (84), g_h_beta1 (89), g_Omega_d (91), hence the
- *        torque (68) and theta2_hat' (69).
+ *        torque (68) and theta2_hat' (69). Define VTOLGEN_HANDC_PRINTED_82 to build the
+ *        printed formula instead (tests/test_bench_handc.py shows what it changes).
  *   (42) f_mu_d = r''' - theta1_hat' - ... (the dot of theta1_hat is lost in the print).
  *   (52) h_beta1 reconstructed: r''' - g_th1 Gamma_v v~ - g_th1 alpha1 - K_p phi(p~) v~
  *        + k_v phi(v~) K_p z(p~) (alpha is a vector: no trailing v~).
@@ -466,7 +467,11 @@ static void handc_chain(const vtolgen_state *x, const vtolgen_estimates *est,
   {
     vtg_real D[3][3], E[3][3];
     m3_mul(CM(phiv), CM(phiv), D);
+#ifdef VTOLGEN_HANDC_PRINTED_82
+    m3_axpy(par->kth_over_gth1 * kv * kv, CM(D), gtau2);  /* (82) as printed: k_v^2 (wrong) */
+#else
     m3_axpy(par->kth_over_gth1 * kv, CM(D), gtau2);
+#endif
     m3_mul(CM(phiv), CM(gmut), D);
     m3_axpy(-par->kth_over_gth1, CM(D), gtau2);
     m3_mul(CM(C), CM(gmud), D);                                             /* Z2 g_mu_d */

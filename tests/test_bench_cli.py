@@ -1,0 +1,70 @@
+"""`vtolgen bench --quick` runs end to end and every correctness check inside it holds (the
+benchmarked binaries compute what the generated code computes, on the host and on the
+Cortex-M4F). No timing or instruction count is asserted: they are measurements, reported."""
+import json
+import math
+import subprocess
+import sys
+
+import pytest
+
+from vtolgen import ROOT
+
+
+@pytest.fixture(scope="module")
+def quick(tmp_path_factory):
+    out = tmp_path_factory.mktemp("bench") / "bench.json"
+    res = subprocess.run([sys.executable, "-m", "vtolgen.cli", "bench", "--quick", "--json", str(out)],
+                         capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert res.returncode == 0, res.stderr[-3000:]
+    return json.loads(out.read_text()), res.stdout
+
+
+def test_prints_the_tables(quick):
+    _, stdout = quick
+    for head in ("| implementation |", "| Python implementation |", "| target |"):
+        assert head in stdout
+
+
+def test_every_binary_computes_the_controller(quick):
+    res, _ = quick
+    dump = res["host_dump_vs_generated_worst"]
+    assert {k.split("/")[0] for k in dump} == {"generated", "handc", "casadi_plain", "casadi_step"}
+    for key, err in dump.items():
+        # double: independent formulations agree to ~1e-14; float against the generated float
+        # (a different float evaluation order rounds differently): the float bar 1e-5
+        assert err <= (1e-10 if key.endswith("double") else 1e-5), (key, err)
+
+
+def test_cortex_m4f_build_matches_the_host_float_build(quick):
+    res, _ = quick
+    for key, m in res["arm"].items():
+        if key.startswith("null"):
+            continue
+        # the same C, IEEE single precision, no contraction (-std=c99 implies
+        # -ffp-contract=off): a difference of more than a few ulps would be a build problem
+        assert m["vs_host_float_worst"] <= 1e-6, (key, m["vs_host_float_worst"])
+        assert m["instructions_per_step"] > 0 and m["stack_bytes"] > 0 and m["text_total"] > 0
+
+
+def test_accuracy_and_agreement(quick):
+    res, _ = quick
+    acc = res["accuracy"]
+    for impl in ("generated", "handc", "casadi_plain", "casadi_step"):
+        assert acc[impl]["double_vs_generated_worst"] <= 1e-10, (impl, acc[impl])
+        assert math.isfinite(acc[impl]["float_worst"])
+
+
+def test_targets_are_all_reported(quick):
+    res, _ = quick
+    assert len(res["targets"]) == 7
+    for t in res["targets"]:
+        assert isinstance(t["met"], bool) and math.isfinite(t["value"]), t
+
+
+def test_numpy_transcription_was_measured(quick):
+    res, _ = quick
+    py = res["python_ns"]
+    assert "paper_numpy_error" not in py, py.get("paper_numpy_error")
+    assert py["paper_numpy_vs_generated_worst"] <= 1e-10
+    assert py["casadi_function"]["median"] > 0
