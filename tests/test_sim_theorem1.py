@@ -32,6 +32,7 @@ def theorem_cfg(cfg):
 def test_theorem_gains_satisfy_the_conditions(theorem_cfg, cfg):
     cond = S.gain_conditions(theorem_cfg)
     assert cond["conditions_62_63"] and cond["mu_d3_bar_below_g"], cond
+    assert cond["hypotheses_hold"], cond["failing_hypotheses"]
     # the finding the gain set exists for: the default config's slowest mode is very slow
     from vtolgen.verify import linearize
     slow = linearize.slowest_decay_rate(linearize.jacobian_at_hover(theorem_cfg)[0])
@@ -146,8 +147,9 @@ def test_coupling_sweep_reports(theorem_cfg):
     assert rows[2]["adaptive"]["rms_error_m"] != base
     # ... and the verdict function reads the table it is given
     worse = [r["m_l"] for r in rows[1:] if r["adaptive"]["rms_error_m"] > base]
-    assert S.coupling_matters_below(rows, "adaptive", rel=0.0) == (max(worse) if worse else None)
-    row = lambda ml, rms, div=None: {"m_l": ml, "adaptive": {"rms_error_m": rms, "diverged": div}}
-    table = [row(math.inf, 1.0), row(2.0, 1.05), row(0.5, 1.2), row(0.1, None, "diverged")]
+    got = S.coupling_matters_below(rows, "adaptive", rel=0.0, key="rms_error_m", floor=0.0)
+    assert got == (max(worse) if worse else None)
+    row = lambda ml, e, div=None: {"m_l": ml, "adaptive": {"late_error_m": e, "diverged": div}}
+    table = [row(math.inf, 0.1), row(2.0, 0.105), row(0.5, 0.2), row(0.1, None, "diverged")]
     assert S.coupling_matters_below(table, "adaptive", rel=0.1) == 0.5
     assert S.coupling_matters_below(table[:2], "adaptive", rel=0.1) is None

@@ -192,20 +192,26 @@ def theorem1_verdicts(res, cfg, v2=None):
 
 
 def gain_conditions(cfg):
-    """Whether (62)-(63) can hold for the config's gains (verify/gains.py: an eps_q interval
-    exists) and mu_d3_bar of (59): the hypotheses under which V2 is nonincreasing."""
+    """The hypotheses of Theorem 1 for the config (verify/gains.py, issue 6): whether (62)-(63)
+    can hold (an eps_q interval exists), mu_d3_bar of (59), and the verdict over every row of
+    kind "condition" (signs, symmetry, Assumptions 1-2 against the plant, (59), (62), (63))."""
     from . import gains
     eps_q, interval = gains.eps_q_choice(cfg)
     mu3 = float(gains.mu_d3_bar_59(cfg))
+    rows, _ = gains.evaluate(cfg, extremes=False)
+    failing = [r.key for r in rows if r.kind == "condition" and not r.passed]
     return {"eps_q_interval": [float(a) for a in interval] if interval else None,
             "conditions_62_63": interval is not None,
-            "mu_d3_bar_59": mu3, "mu_d3_bar_below_g": mu3 < cfg.values["gravity"]}
+            "mu_d3_bar_59": mu3, "mu_d3_bar_below_g": mu3 < cfg.values["gravity"],
+            "hypotheses_hold": not failing, "failing_hypotheses": failing}
 
 
 def coupling_sweep(cfg, ml_values=(math.inf, 10.0, 2.0, 1.0, 0.5, 0.2, 0.1, 0.05),
                    controllers=("adaptive",), rate=500.0, duration=None, scenario="coupling"):
-    """The coupling scenario over m l (kg m; inf = coupling off): RMS and final error per value,
-    or the time and reason of a divergence."""
+    """The coupling scenario over m l (kg m; inf = coupling off): per value the RMS error, the
+    final error and the late error (the largest error over the last third of the run: what is
+    left once the start transient, which dominates the RMS, is over), or the reason of a
+    divergence."""
     scn = get(scenario)
     m = cfg.values["mass"]
     rows = []
@@ -216,19 +222,25 @@ def coupling_sweep(cfg, ml_values=(math.inf, 10.0, 2.0, 1.0, 0.5, 0.2, 0.1, 0.05
             try:
                 res = run(scn, cfg, c, "zoh", rate, duration, plant_overrides=over)
                 met = sim.metrics(res, m, cfg.values["gravity"])
+                e = np.linalg.norm(res.p_err, axis=1)
                 row[c] = {"rms_error_m": met["rms_error_m"], "final_error_m": met["final_error_m"],
+                          "late_error_m": float(np.max(e[2 * len(e) // 3:])),
                           "peak_torque_Nm": met["peak_torque_Nm"], "diverged": None}
             except sim.SimulationError as e:
-                row[c] = {"rms_error_m": None, "final_error_m": None, "peak_torque_Nm": None,
-                          "diverged": str(e)}
+                row[c] = {"rms_error_m": None, "final_error_m": None, "late_error_m": None,
+                          "peak_torque_Nm": None, "diverged": str(e)}
         rows.append(row)
     return rows
 
 
-def coupling_matters_below(rows, controller="adaptive", rel=0.10):
-    """The largest m l of the sweep at which the RMS error exceeds the coupling-off value by more
-    than `rel` (or the run diverged); None if it never does."""
-    base = next(r for r in rows if math.isinf(r["m_l"]))[controller]["rms_error_m"]
+MATTERS_FLOOR = 1e-3   # m: a change of the late error below 1 mm does not matter to a tracker
+
+
+def coupling_matters_below(rows, controller="adaptive", rel=0.10, key="late_error_m",
+                           floor=MATTERS_FLOOR):
+    """The largest m l of the sweep at which `key` (default: the late error) exceeds the
+    coupling-off value by more than rel * value + floor (or the run diverged); None if never."""
+    base = next(r for r in rows if math.isinf(r["m_l"]))[controller][key]
     worse = [r["m_l"] for r in rows if not math.isinf(r["m_l"]) and
-             (r[controller]["rms_error_m"] is None or r[controller]["rms_error_m"] > (1 + rel) * base)]
+             (r[controller][key] is None or r[controller][key] > (1 + rel) * base + floor)]
     return max(worse) if worse else None

@@ -125,26 +125,32 @@ def plot_runs(runs, title, path, dpi=80):
 
 
 def plot_sweep(rows, title, path, dpi=80):
+    """Late error (solid) and RMS error (dashed) against m l, per controller; the coupling-off
+    values as dotted lines; x marks a diverged run."""
     plt = _plt()
     fig, ax = plt.subplots(figsize=(6.5, 4))
     finite = [r for r in rows if not math.isinf(r["m_l"])]
+    off = next(r for r in rows if math.isinf(r["m_l"]))
     for c in CONTROLLERS:
         if c not in rows[0]:
             continue
-        base = next(r for r in rows if math.isinf(r["m_l"]))[c]["rms_error_m"]
-        xs = [r["m_l"] for r in finite if r[c]["rms_error_m"] is not None]
-        ys = [r[c]["rms_error_m"] for r in finite if r[c]["rms_error_m"] is not None]
-        line, = ax.loglog(xs, ys, "o-", color=COLORS[c], label=c)
-        if base:
-            ax.axhline(base, color=line.get_color(), ls=":", lw=0.8)
+        ok = [r for r in finite if r[c]["late_error_m"] is not None]
+        xs = [r["m_l"] for r in ok]
+        line, = ax.loglog(xs, [r[c]["late_error_m"] for r in ok], "o-", color=COLORS[c],
+                          label=f"{c}: late error")
+        ax.loglog(xs, [r[c]["rms_error_m"] for r in ok], "s--", color=line.get_color(), ms=3,
+                  lw=0.8, label=f"{c}: RMS")
+        if off[c]["late_error_m"]:
+            ax.axhline(off[c]["late_error_m"], color=line.get_color(), ls=":", lw=0.8)
         div = [r["m_l"] for r in finite if r[c]["diverged"]]
         if div:
-            ax.plot(div, [max(ys or [1.0])] * len(div), "x", color=line.get_color(), ms=9)
+            ax.plot(div, [max([r[c]["late_error_m"] for r in ok] or [1.0])] * len(div), "x",
+                    color=line.get_color(), ms=9)
     ax.set_xlabel("m l (kg m)")
-    ax.set_ylabel("RMS position error (m)")
-    ax.set_title(title + "\n(dotted: coupling off; x: diverged)", fontsize=9)
+    ax.set_ylabel("position error (m)")
+    ax.set_title(title + "\n(dotted: late error with the coupling off; x: diverged)", fontsize=9)
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=7, ncol=2)
     fig.tight_layout()
     fig.savefig(path, dpi=dpi)
     plt.close(fig)
@@ -166,7 +172,9 @@ def markdown(results):
     for gs, block in results["gain_sets"].items():
         cond = block["conditions"]
         L.append(f"### Gains: `{gs}`\n")
-        L.append(f"(62)-(63) satisfiable: {_fmt(cond['conditions_62_63'])} "
+        L.append(f"Hypotheses of Theorem 1 (verify/gains.py): {_fmt(cond['hypotheses_hold'])}"
+                 + (f" (failing: {', '.join(cond['failing_hypotheses'])})" if cond["failing_hypotheses"] else "")
+                 + f"; (62)-(63) satisfiable: {_fmt(cond['conditions_62_63'])} "
                  f"(eps_q interval {cond['eps_q_interval'] and [round(v, 3) for v in cond['eps_q_interval']]}); "
                  f"mu_d3_bar (59) = {cond['mu_d3_bar_59']:.3g} m/s^2 < g: {_fmt(cond['mu_d3_bar_below_g'])}. "
                  f"Slowest mode of the linearized loop at hover (verify/linearize.py): "
@@ -213,7 +221,9 @@ def markdown(results):
         L.append("")
         sw = block.get("coupling_sweep")
         if sw:
-            L.append(f"Coupling sweep (figure-eight, {sw['duration_s']:.0f} s, RMS position error in m; "
+            L.append(f"Coupling sweep (the figure-eight with the coupling term of (4) on, "
+                     f"{sw['duration_s']:.0f} s; per controller the RMS position error / the late "
+                     "error = the largest error over the last third of the run, in m; "
                      "m l = inf: coupling off):\n")
             L.append("| m l (kg m) | " + " | ".join(sw["controllers"]) + " |")
             L.append("|---|" + "---|" * len(sw["controllers"]))
@@ -221,13 +231,15 @@ def markdown(results):
                 cells = []
                 for c in sw["controllers"]:
                     v = r[c]
-                    cells.append("diverged" if v["diverged"] else _fmt(v["rms_error_m"]))
+                    cells.append("diverged" if v["diverged"] else
+                                 f"{_fmt(v['rms_error_m'])} / {_fmt(v['late_error_m'])}")
                 L.append(f"| {r['m_l']} | " + " | ".join(cells) + " |")
             L.append("")
             for c, ml in sw["matters_below"].items():
-                L.append(f"- {c}: the RMS error grows by more than 10 % over coupling-off at "
+                L.append(f"- {c}: the late error grows by more than 10 % + 1 mm over coupling-off at "
                          f"m l <= {ml} kg m" if ml is not None else
-                         f"- {c}: within 10 % of coupling-off over the whole sweep")
+                         f"- {c}: the late error stays within 10 % + 1 mm of coupling-off over the "
+                         "whole sweep")
             L.append("")
     ag = results.get("agreement")
     if ag:
@@ -242,7 +254,7 @@ def markdown(results):
     return "\n".join(L)
 
 
-def run_all(cfg, out_dir, rate=500.0, quick=False, v2_duration=20.0, sweep_duration=20.0,
+def run_all(cfg, out_dir, rate=500.0, quick=False, v2_duration=20.0, sweep_duration=30.0,
             log=print, progress=False):
     """The whole `make sim`. quick: durations / 8 (a smoke test of the pipeline)."""
     from . import linearize
