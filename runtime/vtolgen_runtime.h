@@ -85,6 +85,8 @@
  *   codes below, and return the code of the FIRST violated requirement (each code names one
  *   parameter). On failure, init leaves the object unusable (step returns
  *   VTOLGEN_RT_ERR_NOT_INITIALIZED); set_params leaves the previous parameters in force.
+ *   Not checked: the gain conditions Delta_v > 0, Delta_q > 0 of (62)-(63), sufficient
+ *   conditions of the proof with a free epsilon_q (see `vtolgen gains`).
  *
  *   vtolgen_rt_step checks, in this order, and on the first failure returns its code:
  *     ERR_NULL             a NULL pointer (out is written if it is not NULL)
