@@ -25,6 +25,9 @@ help:
 	@echo "make test       the whole test suite (pytest + C tests), with set-up"
 	@echo "make audit | sim | bench | arm | gains   see README.md"
 
+# Area fragments first, so that the TEST_STEPS they add are known when `test` is read.
+-include mk/*.mk
+
 # --- set-up ---------------------------------------------------------------------------------
 deps: $(DEPS_STAMP)
 $(DEPS_STAMP):
@@ -60,4 +63,3 @@ pytest: $(STAMP) $(DEPS_STAMP)
 clean:
 	rm -rf build
 
--include mk/*.mk
