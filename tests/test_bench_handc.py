@@ -16,14 +16,25 @@ DOUBLE_TOL = 1e-10
 FLOAT_TOL = 1e-5
 
 
-@pytest.fixture(scope="module")
-def states(cfg):
-    return random_cases(cfg, 600, seed=77, active_share=0.5)
+def _full_config(cfg):
+    """The default config with full (non-diagonal) symmetric positive definite matrices and no
+    gain equal to 1 or to another: a transposed matrix or a swapped gain cannot hide."""
+    return cfg.replace(
+        inertia=[[0.012, 0.0007, -0.0004], [0.0007, 0.010, 0.0003], [-0.0004, 0.0003, 0.019]],
+        Gamma_v=[[1.3, 0.2, -0.1], [0.2, 0.9, 0.15], [-0.1, 0.15, 1.1]],
+        K_q=[[7.0, 0.6, -0.3], [0.6, 6.2, 0.4], [-0.3, 0.4, 4.5]],
+        K_w=[[0.26, 0.02, -0.01], [0.02, 0.22, 0.015], [-0.01, 0.015, 0.31]],
+        k1=2.3, kv=1.7, k_theta=0.6, gamma_q=1.3, gamma_theta1=0.8, gamma_theta2=0.45,
+        gamma_theta3=0.007)
 
 
-@pytest.fixture(scope="module")
-def handc(cfg):
-    return {p: bench.handc_library(cfg, p) for p in ("double", "float")}
+@pytest.fixture(scope="module", params=["default", "full"])
+def setup(request, cfg):
+    """(config, states, hand-written C per precision, generated double) for one config."""
+    c = cfg if request.param == "default" else _full_config(cfg)
+    states = random_cases(c, 400, seed=77, active_share=0.5)
+    handc = {p: bench.handc_library(c, p) for p in ("double", "float")}
+    return c, states, handc, backends.make_backend(c, "c", "double")
 
 
 def _active(cfg, est):
@@ -31,38 +42,43 @@ def _active(cfg, est):
     return np.linalg.norm(est[0:3]) > v["delta_a"] + v["k_theta"]
 
 
-def test_states_exercise_the_projection(cfg, states):
-    active = sum(_active(cfg, est) for _, est, _ in states)
-    assert 150 <= active <= len(states) - 150, active
+def test_states_exercise_the_projection(setup):
+    c, states, _, _ = setup
+    active = sum(_active(c, est) for _, est, _ in states)
+    assert 100 <= active <= len(states) - 100, active
 
 
-def test_handc_params_equal_generated(cfg, handc, c_double):
-    a, b = handc["double"].par, c_double.par
+def test_handc_params_equal_generated(setup):
+    _, _, handc, gen = setup
+    a, b = handc["double"].par, gen.par
     rel = np.abs(a - b) / np.maximum(np.abs(b), 1.0)
     assert np.max(rel) <= 1e-14, dict(zip([f.name for f in PARAMS.fields], rel))
 
 
-def test_handc_double_agrees_with_generated(cfg, handc, c_double, states):
+def test_handc_double_agrees_with_generated(setup):
+    _, states, handc, gen = setup
     worst = bench.worst_fieldwise(
-        ((handc["double"].evaluate(*c), c_double.evaluate(*c)) for c in states), chain.OUTPUTS)
+        ((handc["double"].evaluate(*c), gen.evaluate(*c)) for c in states), chain.OUTPUTS)
     print("hand-written C vs generated, double, worst relative difference:", worst)
     assert set(worst) == {f.name for f in chain.OUTPUTS.fields}
     assert max(worst.values()) <= DOUBLE_TOL, worst
 
 
-def test_handc_float_close_to_double(cfg, handc, c_double, states):
+def test_handc_float_close_to_double(setup):
+    _, states, handc, gen = setup
     rounded = [tuple(np.float32(v).astype(np.float64) for v in c) for c in states]
     worst = bench.worst_fieldwise(
-        ((handc["float"].evaluate(*c), c_double.evaluate(*c)) for c in rounded), chain.OUTPUTS)
+        ((handc["float"].evaluate(*c), gen.evaluate(*c)) for c in rounded), chain.OUTPUTS)
     print("hand-written C float vs generated double:", worst)
     assert max(worst.values()) <= FLOAT_TOL, worst
 
 
-def test_printed_82_is_wrong_where_the_projection_is_active(cfg, states, c_double):
+def test_printed_82_is_wrong_where_the_projection_is_active(cfg, c_double):
     """(82) as printed (k_v^2) changes g_Omega_d, torque and theta2' exactly where the
     projection of theta1_hat is active (g_tau2 enters only through g_alpha (84), which carries
     eta1 = 0 inside the ball); the default k_v = 2 makes k_v^2 != k_v."""
     assert cfg.values["kv"] != 1.0
+    states = random_cases(cfg, 400, seed=78, active_share=0.5)
     printed = bench.handc_library(cfg, "double", printed_82=True)
     worst = {True: {}, False: {}}
     for c in states:

@@ -44,7 +44,9 @@ import re
 import shutil
 import subprocess
 import sys
+import threading
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -294,7 +296,7 @@ def compile_object(cc, flags, src, include, outdir):
     obj = Path(outdir) / f"{Path(src).stem}-{h.hexdigest()[:16]}.o"
     if not obj.exists():
         obj.parent.mkdir(parents=True, exist_ok=True)
-        tmp = obj.with_suffix(f".tmp{os.getpid()}.o")
+        tmp = obj.with_suffix(f".tmp{os.getpid()}-{threading.get_ident()}.o")
         _run([cc, *flags, "-c", src, "-o", tmp], cwd=tmp.parent)
         su = tmp.with_suffix(".su")
         if su.exists():
@@ -785,9 +787,15 @@ def accuracy(cfg, settings, impl_keys):
     res = {}
     for key in impl_keys:
         d, f = step_library(cfg, key, "double"), step_library(cfg, key, "float")
-        float_err = worst_fieldwise((f.step(*_rounded(c)), d.step(*_rounded(c))) for c in states)
+        per_state = [fieldwise_rel_err(f.step(*_rounded(c)), d.step(*_rounded(c))) for c in states]
+        float_err = {name: max(e[name] for e in per_state) for name in per_state[0]}
+        state_worst = sorted(((max(e.values()), i, max(e, key=e.get)) for i, e in enumerate(per_state)),
+                             reverse=True)
         agree = worst_fieldwise((d.step(*c), ref_lib.step(*c)) for c in states)
         res[key] = {"float_vs_double": float_err, "float_worst": max(float_err.values()),
+                    # the three worst states: (error, index in the set, output)
+                    "float_worst_states": state_worst[:3],
+                    "float_median_state": float(np.median([w[0] for w in state_worst])),
                     "double_vs_generated": agree, "double_vs_generated_worst": max(agree.values())}
     gen_f = step_library(cfg, "generated", "float")
     unrounded = worst_fieldwise((gen_f.step(*c), ref_lib.step(*c)) for c in states)
@@ -958,8 +966,17 @@ def run_bench(cfg, settings, log=None):
            "host_flags": HOST_OPT, "arm_flags": ARM_CPU + ARM_OPT}
     variants = [(i.key, t, p) for i in IMPLS.values() for t in i.targets
                 for p in ("double", "float")]
-    log(f"bench: building {len(variants)} host binaries")
-    bins = {f"{k}/{t}/{p}": b.host_binary(IMPLS[k], t, p) for k, t, p in variants}
+    log(f"bench: building {len(variants)} host binaries and the Cortex-M4F images")
+    for k, _, p in variants:   # CasADi's code generation (Python, cached) before the threads
+        IMPLS[k].sources(cfg, p)
+    arm_variants = [(i, t) for i in IMPLS.values() for t in i.targets]
+    with ThreadPoolExecutor(max_workers=os.cpu_count() or 2) as pool:
+        host_jobs = {f"{k}/{t}/{p}": pool.submit(b.host_binary, IMPLS[k], t, p)
+                     for k, t, p in variants}
+        arm_jobs = [pool.submit(b.arm_image, i, t) for i, t in arm_variants]
+        bins = {k: j.result() for k, j in host_jobs.items()}
+        for j in arm_jobs:
+            j.result()
 
     log("bench: checking what each host binary computes")
     gen_lib = {p: step_library(cfg, "generated", p) for p in ("double", "float")}
@@ -1097,6 +1114,56 @@ def table_markdown(res):
     return "\n".join(lines)
 
 
+def arm_markdown(res):
+    """The Cortex-M4F detail: per image, static counts of the step path and dynamic counts."""
+    lines = ["| implementation | step | instr/step (raw) | cycles/step >= | objects: .text/.data/.bss B "
+             "| stack B | static vdiv / vsqrt / lib call sites | dynamic lib calls per step "
+             "| instr/step in library code | double symbols |",
+             "|---|---|---:|---:|---|---:|---|---|---:|---|"]
+    for impl in IMPLS.values():
+        for target in impl.targets:
+            a = res["arm"][f"{impl.key}/{target}"]
+            objs = ", ".join(f"{k} {v['text']}/{v['data']}/{v['bss']}" for k, v in a["sizes"].items())
+            st, dyn = a["static"], a["dynamic"]
+            calls = ", ".join(f"{k} {v:g}" for k, v in dyn["lib_calls"].items()) or "none"
+            lines.append(
+                f"| {impl.label} | {'controller' if target == 'controller' else 'runtime step'} "
+                f"| {a['instructions_per_step']:.0f} | {a['cycles_lower_bound']:.0f} | {objs} "
+                f"| {a['stack_bytes']} | {st['vdiv']} / {st['vsqrt']} / {st['lib_call_sites']} "
+                f"| {calls} | {dyn['lib_instructions']:.0f} "
+                f"| {', '.join(a['double_symbols']) or 'none'} |")
+    return "\n".join(lines)
+
+
+def accuracy_markdown(res):
+    acc = res["accuracy"]
+    names = [f.name for f in OUT.fields]
+    lines = ["| float vs double, worst over " + str(acc["_states"]) + " states | "
+             + " | ".join(names) + " | worst state | 2nd worst | median state |",
+             "|---|" + "---:|" * (len(names) + 3)]
+    for key in ("generated", "handc", "casadi_plain", "casadi_step"):
+        a = acc[key]
+        w = a["float_worst_states"]
+        lines.append(f"| {IMPLS[key].label} | " + " | ".join(f"{a['float_vs_double'][n]:.1e}" for n in names)
+                     + f" | {w[0][0]:.1e} ({w[0][2]}) | {w[1][0]:.1e} | {a['float_median_state']:.1e} |")
+    return "\n".join(lines)
+
+
+def machine_markdown(res):
+    m, st = res["machine"], res["settings"]
+    return "\n".join([
+        f"- host: {m['cpu']} ({m['cores']} cores), load average at the start "
+        f"{', '.join(f'{x:.1f}' for x in m['load_average'] or [])}; {m['host_cc']}, "
+        f"flags {' '.join(res['host_flags'])} + the strict warnings of verify/cbuild.py",
+        f"- Cortex-M4F: {m['arm_cc']}, {' '.join(res['arm_flags'])}; {m['qemu']}, "
+        f"machine mps2-an386",
+        f"- {m['valgrind']}; Python {m['python']}",
+        f"- {st['ncases']} fixed states (seed {st['seed']}), {st['reps']} timed repetitions of "
+        f"~{st['rep_ms']:g} ms per binary in {st['rounds']} round-robin passes; accuracy over "
+        f"{res['accuracy']['_states']} states; {'--quick' if st['quick'] else 'full'} run, "
+        f"{res['seconds']:.0f} s"])
+
+
 def python_markdown(res):
     py, ns = res["python_ns"], res["host_ns"]
     rt = ns["generated/runtime/double"]["median"]
@@ -1123,6 +1190,7 @@ def targets_markdown(res):
     lines = ["| target | measured | met |", "|---|---:|---|"]
     for t in res["targets"]:
         v = t["value"]
+        v = int(v) if float(v).is_integer() and abs(v) < 1e9 else v
         val = f"{v:.2e}" if isinstance(v, float) and v and abs(v) < 1e-2 else (
             f"{v:.2f}" if isinstance(v, float) and abs(v) < 100 else f"{v:.0f}")
         met = "yes" if t["met"] else "**no**"
@@ -1150,6 +1218,9 @@ def plot(res, path):
     fig, ax = plt.subplots(figsize=(7.5, 3.6), dpi=90)
     ax.barh(y - 0.2, x86, 0.4, label="x86-64, double (callgrind)", color="#4c72b0")
     ax.barh(y + 0.2, thumb, 0.4, label="Cortex-M4F, float (QEMU)", color="#dd8452")
+    for yi, a, t in zip(y, x86, thumb):
+        ax.text(a + 100, yi - 0.2, f"{a:.0f}", va="center", fontsize=6)
+        ax.text(t + 100, yi + 0.2, f"{t:.0f}", va="center", fontsize=6)
     ax.axvline(TARGET_X86, color="#4c72b0", ls="--", lw=1)
     ax.axvline(TARGET_THUMB, color="#dd8452", ls="--", lw=1)
     ax.set_yticks(y, labels, fontsize=7)
@@ -1163,7 +1234,23 @@ def plot(res, path):
 
 
 def summary_text(res):
-    return "\n\n".join([table_markdown(res), python_markdown(res), targets_markdown(res)])
+    return "\n\n".join([table_markdown(res), python_markdown(res), arm_markdown(res),
+                        accuracy_markdown(res), targets_markdown(res), machine_markdown(res)])
+
+
+DOC_BEGIN = "<!-- vtolgen bench: begin (written by `make bench-docs`; do not edit by hand) -->"
+DOC_END = "<!-- vtolgen bench: end -->"
+
+
+def update_doc(path, res):
+    """Replace the marked block of docs/performance.md with the tables of this run."""
+    path = Path(path)
+    text = path.read_text()
+    if DOC_BEGIN not in text or DOC_END not in text:
+        raise BenchError(f"{path}: the markers {DOC_BEGIN!r} ... {DOC_END!r} are missing")
+    head, rest = text.split(DOC_BEGIN, 1)
+    _, tail = rest.split(DOC_END, 1)
+    path.write_text(head + DOC_BEGIN + "\n\n" + summary_text(res) + "\n\n" + DOC_END + tail)
 
 
 def to_json(res):

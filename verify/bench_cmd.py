@@ -1,4 +1,4 @@
-"""`vtolgen bench [--json FILE] [--quick] [--plot PNG] [--markdown FILE]`: speed, size and
+"""`vtolgen bench [--json FILE] [--quick] [--plot PNG] [--markdown FILE] [--update-doc MD]`: speed, size and
 accuracy of the generated controller against its peers, in one run (verify/bench.py;
 docs/performance.md). Prints the tables; exits 1 if a measurement cannot be made."""
 import sys
@@ -19,6 +19,9 @@ def add_arguments(p):
                         "the instruction counts are exact for its cases, the timings noisy")
     p.add_argument("--plot", metavar="PNG", help="write the instructions-per-step plot")
     p.add_argument("--markdown", metavar="FILE", help="write the tables as Markdown")
+    p.add_argument("--update-doc", metavar="MD",
+                   help="replace the marked block of this Markdown file (docs/performance.md) "
+                        "with the tables")
 
 
 def run(args):
@@ -42,5 +45,11 @@ def run(args):
         Path(args.markdown).write_text(text + "\n")
     if args.plot:
         bench.plot(res, args.plot)
+    if args.update_doc:
+        try:
+            bench.update_doc(args.update_doc, res)
+        except bench.BenchError as e:
+            print(f"vtolgen bench: {e}", file=sys.stderr)
+            return 1
     print(f"bench: {res['seconds']:.0f} s", file=sys.stderr)
     return 0
