@@ -55,7 +55,7 @@ import numpy as np
 from vtolgen import BUILD, GENERATED, ROOT, RUNTIME
 from vtolgen.derive import chain
 from vtolgen.derive.codegen import c_literal
-from vtolgen.derive.params import CONFIG, PARAMS
+from vtolgen.derive.params import PARAMS
 
 from . import cbuild
 from .states import random_cases
@@ -397,7 +397,7 @@ def timed_rounds(binaries, py_timers, settings):
 
 
 def callgrind_total(exe, steps, workdir):
-    out = Path(workdir) / f"callgrind.{exe.name}.{steps}.out"
+    out = Path(workdir) / f"callgrind.{exe.name}.{steps}.{os.getpid()}.out"
     _run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", exe, "count", steps])
     total = None
     for line in out.read_text().splitlines():
@@ -435,33 +435,51 @@ def arm_tool(name):
 
 
 def disassembly(elf):
-    """{function: {"addr": a, "insns": [(addr, mnemonic, operands)]}} of the ELF."""
+    """{key: {"name", "addr", "insns": [(addr, mnemonic, operands)]}} of the ELF's functions;
+    the key is the name, or name@address for a second static function of the same name."""
     text = _run([arm_tool("objdump"), "-d", "--no-show-raw-insn", elf])
-    funcs, cur = {}, None
+    funcs, cur = Disassembly(), None
     head = re.compile(r"^([0-9a-f]+) <([^>]+)>:$")
     ins = re.compile(r"^\s+([0-9a-f]+):\s+(\S+)\s*(.*)$")
     for line in text.splitlines():
         m = head.match(line)
         if m:
-            cur = funcs.setdefault(m.group(2), {"addr": int(m.group(1), 16), "insns": []})
+            name, addr = m.group(2), int(m.group(1), 16)
+            key = name if name not in funcs else f"{name}@{addr:x}"
+            cur = funcs[key] = {"name": name, "addr": addr, "insns": []}
             continue
         m = ins.match(line)
         if m and cur is not None:
             cur["insns"].append((int(m.group(1), 16), m.group(2), m.group(3)))
+    funcs.by_addr = {f["addr"]: k for k, f in funcs.items()}
     return funcs
 
 
-CALL_RE = re.compile(r"<([^>+]+)>")
+class Disassembly(dict):
+    """key -> function of disassembly(); .by_addr: start address -> key."""
+    by_addr = {}
 
 
-def callees(funcs, name):
-    """Functions a function calls or tail-calls (bl, b.w, b<cond> to another symbol)."""
+CALL_RE = re.compile(r"([0-9a-f]+) <([^>+]+)>")
+
+
+def branch_target(funcs, mnem, ops):
+    """The function (key) a bl / b / b<cond> goes to when it goes to a function's start."""
+    if not mnem.startswith("b") or mnem.startswith(("bic", "bfi", "bfc", "bkpt")):
+        return None
+    m = CALL_RE.search(ops)
+    if not m:
+        return None
+    return funcs.by_addr.get(int(m.group(1), 16))
+
+
+def callees(funcs, key):
+    """Functions a function calls or tail-calls (bl, b.w, b<cond> to another function)."""
     out = set()
-    for _, mnem, ops in funcs[name]["insns"]:
-        if mnem.startswith(("bl", "b")) and not mnem.startswith(("bic", "bfi", "bfc")):
-            m = CALL_RE.search(ops)
-            if m and m.group(1) != name and m.group(1) in funcs:
-                out.add(m.group(1))
+    for _, mnem, ops in funcs[key]["insns"]:
+        t = branch_target(funcs, mnem, ops)
+        if t is not None and t != key:
+            out.add(t)
     return out
 
 
@@ -498,14 +516,16 @@ def is_double_symbol(name):
 
 
 def stack_usage(objs):
-    """{function: bytes} from the .su files of -fstack-usage."""
+    """{function name: bytes} from the .su files of -fstack-usage (two static functions of
+    one name in different files: the larger, which keeps the worst case an upper bound)."""
     su = {}
     for o in objs:
         p = Path(o).with_suffix(".su")
         if p.exists():
             for line in p.read_text().splitlines():
                 loc, nbytes, _kind = line.split("\t")
-                su[loc.rsplit(":", 1)[-1]] = int(nbytes)
+                name = loc.rsplit(":", 1)[-1]
+                su[name] = max(su.get(name, 0), int(nbytes))
     return su
 
 
@@ -539,7 +559,7 @@ def worst_stack(funcs, entry, su):
 
     def depth(f):
         if f not in memo:
-            own = su.get(f)
+            own = su.get(funcs[f]["name"])
             if own is None:
                 own = prologue_stack(funcs[f]["insns"])
             if f in active:  # recursion (none expected): count the frame once
@@ -553,8 +573,9 @@ def worst_stack(funcs, entry, su):
 
 def qemu_trace(elf, workdir):
     """Run the image under QEMU, logging every executed instruction; (stdout, log path)."""
-    log = Path(workdir) / f"{Path(elf).stem}.exec.log"
-    console = Path(workdir) / f"{Path(elf).stem}.console.txt"
+    tag = f"{Path(elf).stem}.{os.getpid()}-{threading.get_ident()}"  # concurrent runs
+    log = Path(workdir) / f"{tag}.exec.log"
+    console = Path(workdir) / f"{tag}.console.txt"
     cmd = ["qemu-system-arm", "-M", "mps2-an386", "-nographic", "-monitor", "none",
            "-chardev", f"file,id=semihost,path={console}",
            "-semihosting-config", "enable=on,target=native,chardev=semihost", "-kernel", elf,
@@ -599,7 +620,8 @@ def arm_measure(builder, impl, target):
     elf, roles = builder.arm_image(impl, target)
     ncases = builder.settings.ncases
     funcs = disassembly(elf)
-    ours = defined_functions([o for v in roles.values() for o in v])
+    names = defined_functions([o for v in roles.values() for o in v])
+    ours = {k for k, f in funcs.items() if f["name"] in names}   # keys of our functions
     marker = funcs["bench_marker"]["addr"]
     stdout, log = qemu_trace(elf, BENCH_DIR)
     try:
@@ -609,14 +631,14 @@ def arm_measure(builder, impl, target):
     per_step = (len(spans[1]) - len(spans[0])) / ncases
     # dynamic mix: instruction classes of the second span minus the first, per step
     kind = {}
-    entry_of = {f["addr"] & ~1: name for name, f in funcs.items()}
-    for name, f in funcs.items():
+    entry_of = {f["addr"]: key for key, f in funcs.items()}
+    for f in funcs.values():
         for addr, mnem, _ in f["insns"]:
             kind[addr] = mnem
 
     in_ours = set()
-    for name in ours & set(funcs):
-        in_ours.update(a for a, _, _ in funcs[name]["insns"])
+    for key in ours:
+        in_ours.update(a for a, _, _ in funcs[key]["insns"])
 
     def mix(span):
         """vdiv/vsqrt/f64 instructions, calls from our code into the library (by callee),
@@ -634,10 +656,11 @@ def arm_measure(builder, impl, target):
                 c["lib_insns"] += 1
             f = entry_of.get(pc)
             if f is not None and f not in ours:
-                if is_double_symbol(f):
+                name = funcs[f]["name"]
+                if is_double_symbol(name):
                     c["double_entries"] += 1
                 if prev in in_ours:
-                    c["lib_calls"][f] = c["lib_calls"].get(f, 0) + 1
+                    c["lib_calls"][name] = c["lib_calls"].get(name, 0) + 1
             prev = pc
         return c
 
@@ -652,13 +675,14 @@ def arm_measure(builder, impl, target):
     # static: the step path
     entry = "vtolgen_rt_step" if target == "runtime" else "vtolgen_controller"
     path = reachable(funcs, entry)
-    stat = {"vdiv": 0, "vsqrt": 0, "lib_call_sites": 0, "lib_functions": sorted(path - ours)}
+    stat = {"vdiv": 0, "vsqrt": 0, "lib_call_sites": 0,
+            "lib_functions": sorted({funcs[k]["name"] for k in path - ours})}
     for f in sorted(path & ours):
         for _, mnem, ops in funcs[f]["insns"]:
             stat["vdiv"] += mnem == "vdiv.f32"
             stat["vsqrt"] += mnem == "vsqrt.f32"
-            m = CALL_RE.search(ops)
-            if mnem.startswith("b") and m and m.group(1) in funcs and m.group(1) not in ours:
+            t = branch_target(funcs, mnem, ops)
+            if t is not None and t not in ours:
                 stat["lib_call_sites"] += 1
     su = stack_usage([o for v in roles.values() for o in v])
     ctrl_objs = roles["controller"] + roles.get("runtime", [])
@@ -942,7 +966,20 @@ def machine_info():
             return subprocess.run(cmd, capture_output=True, text=True).stdout.splitlines()[0]
         except (OSError, IndexError):
             return "not found"
+    def git(*args):
+        try:
+            return subprocess.run(["git", *args], capture_output=True, text=True, cwd=ROOT).stdout.strip()
+        except OSError:
+            return ""
+    try:
+        derivation = json.loads((GENERATED / "manifest.json").read_text())["derivation_sha256"][:12]
+    except (OSError, KeyError, ValueError):
+        derivation = "unknown"
     return {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(),
+            "git_head": git("rev-parse", "--short", "HEAD"),
+            "source_changes": bool(git("status", "--porcelain", "--", "generated", "runtime",
+                                       "verify/handc")),
+            "derivation_sha256": derivation,
             "host_cc": version([cbuild.compiler(), "--version"]),
             "arm_cc": version([ARM_CC, "--version"]), "valgrind": version(["valgrind", "--version"]),
             "qemu": version(["qemu-system-arm", "--version"]),
@@ -1158,6 +1195,9 @@ def machine_markdown(res):
         f"- Cortex-M4F: {m['arm_cc']}, {' '.join(res['arm_flags'])}; {m['qemu']}, "
         f"machine mps2-an386",
         f"- {m['valgrind']}; Python {m['python']}",
+        f"- code: git {m['git_head']}"
+        + (" plus uncommitted changes in generated/, runtime/ or verify/handc/" if m["source_changes"] else "")
+        + f"; generated/ from derive/ {m['derivation_sha256']} (manifest.json)",
         f"- {st['ncases']} fixed states (seed {st['seed']}), {st['reps']} timed repetitions of "
         f"~{st['rep_ms']:g} ms per binary in {st['rounds']} round-robin passes; accuracy over "
         f"{res['accuracy']['_states']} states; {'--quick' if st['quick'] else 'full'} run, "
