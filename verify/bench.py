@@ -421,6 +421,10 @@ def host_callgrind(binaries, settings):
         a = callgrind_total(exe, n, BENCH_DIR)
         b = callgrind_total(exe, 2 * n, BENCH_DIR)
         res[key] = (b - a) / n
+        if not settings.quick and key == "generated/controller/double":
+            # the count is deterministic: a second run of the same binary gives the same total
+            if callgrind_total(exe, n, BENCH_DIR) != a:
+                raise BenchError(f"{key}: two callgrind runs of {n} steps differ")
     return res
 
 
@@ -1066,6 +1070,11 @@ def run_bench(cfg, settings, log=None):
                 else:
                     host = dump_outputs(bins[f"{impl.key}/runtime/float"])
                     m["vs_host_float_worst"] = max(worst_fieldwise(zip(outs, host)).values())
+            if not settings.quick and (impl.key, target) == ("generated", "controller"):
+                again = arm_measure(b, impl, target)["instructions_per_step"]
+                if again != m["instructions_per_step"]:   # deterministic, or say so
+                    raise BenchError(f"QEMU: two runs of {impl.key}/{target} give "
+                                     f"{m['instructions_per_step']} and {again} instructions/step")
             arm[f"{impl.key}/{target}"] = m
     null = arm["null/controller"]["instructions_per_step"]
     for v in arm.values():
