@@ -305,10 +305,6 @@ def compile_object(cc, flags, src, include, outdir):
     return obj
 
 
-def precision_flags(precision):
-    return cbuild.precision_flags(precision)
-
-
 class Builder:
     """Builds the harness binaries (host) and ELF images (Cortex-M4F) of every implementation."""
 
@@ -330,7 +326,7 @@ class Builder:
 
     def host_binary(self, impl, target, precision):
         outdir = BENCH_DIR / "host"
-        base = HOST_OPT + precision_flags(precision)
+        base = HOST_OPT + cbuild.precision_flags(precision)
         objs = self._impl_objects(self.host_cc, base, impl, precision, outdir)
         inc = [GENERATED, RUNTIME, HANDC, self.case_dir]
         hflags = cbuild.STRICT + base + (["-DBENCH_RUNTIME"] if target == "runtime" else [])
@@ -1246,6 +1242,13 @@ def targets_markdown(res):
         if "aim_met" in t:
             met += " (2x aim: " + ("yes" if t["aim_met"] else "no") + ")"
         lines.append(f"| {t['target']} | {val} {t['unit']} | {met} |")
+    cg, arm = res["callgrind"], res["arm"]
+    px, pt = cg["casadi_plain/controller/double"]["net"], arm["casadi_plain/controller"]["net"]
+    gx, gt = cg["generated/controller/double"]["net"], arm["generated/controller"]["net"]
+    lines += ["", f"Baseline: the plain CasADi build measures {px:.0f} x86 / {pt:.0f} Thumb "
+                  f"instructions per step (the issue quotes ~{QUOTED_PLAIN_X86:,} / "
+                  f"~{QUOTED_PLAIN_THUMB:,} for the chain when it was filed); the generated "
+                  f"controller executes {gx / px:.2f} / {gt / pt:.2f} of it."]
     return "\n".join(lines)
 
 
