@@ -85,3 +85,35 @@ soak-short: $(STAMP) $(DEPS_STAMP)
 # --- determinism: runs, instances, -O0/-O2, gcc/clang (bound: 0 ulp; docs/reliability.md) ---
 reliability-determinism: $(STAMP) $(DEPS_STAMP)
 	$(PY) -m vtolgen.verify.soak determinism --json $(REL_BUILD)/determinism.json
+
+# --- static analysis --------------------------------------------------------------------------
+# cppcheck on all of runtime/ (the library, its tests, examples, the Cortex-M start-up, the
+# fuzz and soak drivers) in both precisions, and on generated/ in one: generated/*.c contain no
+# preprocessor conditional, the float build only changes vtolgen_real.h's typedef and literal
+# suffix, and one configuration of the two large files costs ~50 s. Suppressions, each with
+# its reason: mk/reliability.cppcheck-suppressions. Results are cached in build/.
+# clang-tidy (path-sensitive clang static analyzer, bugprone, cert) on the shipped C only
+# (runtime/*.c, generated/*.c), both precisions: on the test programs its cert-err33-c (unused
+# printf results) and suspicious-memory-comparison (our deliberate bitwise memcmp) are noise.
+APT_PACKAGES += clang-tidy
+REL_CPPCHECK := cppcheck --enable=warning,style,performance,portability --std=c99 --inline-suppr \
+  --quiet --error-exitcode=1 --suppressions-list=mk/reliability.cppcheck-suppressions \
+  --template='{file}:{line}: {severity}: {id}: {message}' -Igenerated -Iruntime -Iruntime/fuzz \
+  -Iruntime/soak -Iruntime/tests
+REL_TIDY_CHECKS := -*,clang-analyzer-*,bugprone-*,cert-*,-bugprone-easily-swappable-parameters
+
+lint: lint-cppcheck lint-clang-tidy
+	@echo "lint: cppcheck and clang-tidy clean on runtime/ and generated/"
+
+lint-cppcheck: | $(DEPS_STAMP)
+	@mkdir -p $(REL_BUILD)/cppcheck-double $(REL_BUILD)/cppcheck-float $(REL_BUILD)/cppcheck-gen
+	$(REL_CPPCHECK) -UVTOLGEN_FLOAT --cppcheck-build-dir=$(REL_BUILD)/cppcheck-double runtime
+	$(REL_CPPCHECK) -DVTOLGEN_FLOAT --cppcheck-build-dir=$(REL_BUILD)/cppcheck-float runtime
+	$(REL_CPPCHECK) -UVTOLGEN_FLOAT --cppcheck-build-dir=$(REL_BUILD)/cppcheck-gen generated
+
+lint-clang-tidy: | $(DEPS_STAMP)
+	@command -v clang-tidy >/dev/null || { echo "lint: clang-tidy is not installed (it is in APT_PACKAGES via mk/reliability.mk: rm $(DEPS_STAMP) && make deps)"; exit 1; }
+	clang-tidy --quiet --warnings-as-errors='*' --checks='$(REL_TIDY_CHECKS)' runtime/*.c generated/*.c -- -std=c99 -Igenerated -Iruntime
+	clang-tidy --quiet --warnings-as-errors='*' --checks='$(REL_TIDY_CHECKS)' runtime/*.c generated/*.c -- -std=c99 -DVTOLGEN_FLOAT -Igenerated -Iruntime
+
+TEST_STEPS += fuzz-replay fuzz-crashes soak-short reliability-determinism lint

@@ -394,9 +394,9 @@ static void check_outputs(int st, const vtolgen_outputs *out, const vtolgen_rt_p
                           int initialized, int op)
 {
   vtg_real a[N_OUT];
-  size_t i;
   to_flat(out, a, N_OUT);
   if (st == VTOLGEN_RT_OK) {
+    size_t i;
     for (i = 0; i < N_OUT; ++i)
       if (!isfinite(a[i])) fail("I3: an OK step returned a non-finite output", op, st);
     if (!(out->u_t > VTG_R(0.0)) || !(out->c1 > VTG_R(0.0)))

@@ -181,7 +181,7 @@ static int run_closed_loop(const soak_scenario *sc, const options *opt)
   static vtolgen_rt ctl, twin_b, twin_c, shadow; /* static: the objects hold work buffers */
   soak_plant P;
   soak_state x, xs; /* the flight, and its shadow: the same flight without the faults */
-  double T_shadow = 0.0, u_shadow[3] = {0, 0, 0}, dev = 0.0, worst_dev = 0.0;
+  double T_shadow, u_shadow[3], dev, worst_dev = 0.0;
   unsigned long shadow_errors = 0;
   fault_rec rec[SOAK_MAX_EVENTS];
   double bound[3], ref[5][3], u_applied[3] = {0, 0, 0}, T_applied = 0.0;
@@ -413,7 +413,11 @@ static int run_closed_loop(const soak_scenario *sc, const options *opt)
           if (!(n[i] <= bound[i])) over_bound++;
         }
       }
-      if (!all_finite_r(&out.u_t, VTOLGEN_OUTPUTS_SIZE)) nonfinite_out++;
+      {
+        vtg_real flat[VTOLGEN_OUTPUTS_SIZE];
+        memcpy(flat, &out, sizeof flat); /* packed: checked by the runtime at compile time */
+        if (!all_finite_r(flat, VTOLGEN_OUTPUTS_SIZE)) nonfinite_out++;
+      }
       T_applied = (double)out.thrust;
       for (i = 0; i < 3; ++i) u_applied[i] = (double)out.torque[i];
       if (st == VTOLGEN_RT_OK) {

@@ -38,12 +38,12 @@ int soak_plant_init(soak_plant *P)
   return 1;
 }
 
-void soak_plant_rates(const soak_plant *P, double t, const soak_state *x, double T,
-                      const double u[3], soak_state *dx)
+void soak_plant_rates(const soak_plant *P, double t, const double x[13], double T,
+                      const double u[3], double dx[13])
 {
   double R[3][3], F[3], Sz_u[3], RFd[3], h[3], rhs[3];
-  const double *v = x->s + 3, *q = x->s + 6, *w = x->s + 10;
-  double *dp = dx->s, *dv = dx->s + 3, *dq = dx->s + 6, *dw = dx->s + 10;
+  const double *v = x + 3, *q = x + 6, *w = x + 10;
+  double *dp = dx, *dv = dx + 3, *dq = dx + 6, *dw = dx + 10;
   int i;
   soak_rot_R(q, R);
   P->wind(P->wind_ctx, t, F);
@@ -76,27 +76,26 @@ void soak_plant_rates(const soak_plant *P, double t, const soak_state *x, double
     dw[i] = P->Ib_inv[i][0] * rhs[0] + P->Ib_inv[i][1] * rhs[1] + P->Ib_inv[i][2] * rhs[2];
 }
 
-static void axpy(const soak_state *x, double a, const soak_state *k, soak_state *out)
+static void axpy(const double x[13], double a, const double k[13], double out[13])
 {
   int i;
-  for (i = 0; i < 13; ++i) out->s[i] = x->s[i] + a * k->s[i];
+  for (i = 0; i < 13; ++i) out[i] = x[i] + a * k[i];
 }
 
 double soak_plant_rk4(const soak_plant *P, double t, double h, soak_state *x, double T,
                       const double u[3])
 {
-  soak_state k1, k2, k3, k4, y;
+  double k1[13], k2[13], k3[13], k4[13], y[13];
   double n, *q = x->s + 6;
   int i;
-  soak_plant_rates(P, t, x, T, u, &k1);
-  axpy(x, 0.5 * h, &k1, &y);
-  soak_plant_rates(P, t + 0.5 * h, &y, T, u, &k2);
-  axpy(x, 0.5 * h, &k2, &y);
-  soak_plant_rates(P, t + 0.5 * h, &y, T, u, &k3);
-  axpy(x, h, &k3, &y);
-  soak_plant_rates(P, t + h, &y, T, u, &k4);
-  for (i = 0; i < 13; ++i)
-    x->s[i] += h / 6.0 * (k1.s[i] + 2.0 * k2.s[i] + 2.0 * k3.s[i] + k4.s[i]);
+  soak_plant_rates(P, t, x->s, T, u, k1);
+  axpy(x->s, 0.5 * h, k1, y);
+  soak_plant_rates(P, t + 0.5 * h, y, T, u, k2);
+  axpy(x->s, 0.5 * h, k2, y);
+  soak_plant_rates(P, t + 0.5 * h, y, T, u, k3);
+  axpy(x->s, h, k3, y);
+  soak_plant_rates(P, t + h, y, T, u, k4);
+  for (i = 0; i < 13; ++i) x->s[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
   n = sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
   if (n > 0.0 && isfinite(n))
     for (i = 0; i < 4; ++i) q[i] /= n;

@@ -41,9 +41,10 @@ typedef struct {
 /* Fills Ib_inv; returns 0 if I_b is singular. */
 int soak_plant_init(soak_plant *P);
 
-/* x' of (3)-(6) at time t under thrust T (N) and torque u (N m, body). */
-void soak_plant_rates(const soak_plant *P, double t, const soak_state *x, double T,
-                      const double u[3], soak_state *dx);
+/* x' of (3)-(6) at time t under thrust T (N) and torque u (N m, body); x, dx: the 13
+ * numbers of soak_state. */
+void soak_plant_rates(const soak_plant *P, double t, const double x[13], double T,
+                      const double u[3], double dx[13]);
 
 /* One RK4 step of length h from time t, (T, u) held; the quaternion renormalized after.
  * Returns the norm of the quaternion before renormalization (a divergence check). */
