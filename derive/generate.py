@@ -53,7 +53,9 @@ def build_functions(n):
 REAL_H = """\
 /* {banner}
  * vtolgen_real.h: the one real type of a build. Define VTOLGEN_FLOAT for single precision
- * (Cortex-M4F class FPU): every literal, every math call and every value is then float. */
+ * (Cortex-M4F class FPU): every literal, every math call and every value is then float.
+ * VTG_FMAX/VTG_FMIN are comparisons, not libm calls (no FPU instruction for them on ARMv7E-M);
+ * the generated code passes them plain variables only. */
 #ifndef VTOLGEN_REAL_H
 #define VTOLGEN_REAL_H
 #include <math.h>
@@ -68,8 +70,8 @@ typedef float vtg_real;
 #define VTG_R(x) x##f
 #define VTG_SQRT sqrtf
 #define VTG_FABS fabsf
-#define VTG_FMAX fmaxf
-#define VTG_FMIN fminf
+#define VTG_FMAX(a, b) ((a) > (b) ? (a) : (b))
+#define VTG_FMIN(a, b) ((a) < (b) ? (a) : (b))
 #define VTG_POW powf
 #define VTG_SIN sinf
 #define VTG_COS cosf
@@ -79,8 +81,8 @@ typedef double vtg_real;
 #define VTG_R(x) x
 #define VTG_SQRT sqrt
 #define VTG_FABS fabs
-#define VTG_FMAX fmax
-#define VTG_FMIN fmin
+#define VTG_FMAX(a, b) ((a) > (b) ? (a) : (b))
+#define VTG_FMIN(a, b) ((a) < (b) ? (a) : (b))
 #define VTG_POW pow
 #define VTG_SIN sin
 #define VTG_COS cos

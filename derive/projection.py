@@ -32,9 +32,12 @@ def eta1_25(theta, delta_sq, n):
 
 
 def eta2_26(theta, tau, delta_alpha_sq):
-    """(26): theta^T tau + ((theta^T tau)^2 + delta_alpha^2)^(1/2)."""
+    """(26): theta^T tau + ((theta^T tau)^2 + delta_alpha^2)^(1/2), evaluated without
+    cancellation: for theta^T tau < 0 the same number is delta_alpha^2 / (root - theta^T tau)
+    (the sum of two nearly opposite numbers loses every digit when -theta^T tau >> delta_alpha)."""
     s = ca.dot(theta, tau)
-    return s + ca.sqrt(s * s + delta_alpha_sq)
+    root = ca.sqrt(s * s + delta_alpha_sq)
+    return ca.if_else(s >= 0, s + root, delta_alpha_sq / (root - s))
 
 
 def alpha_23(theta, delta_sq, tau, k_alpha, delta_alpha_sq, n):
