@@ -223,7 +223,9 @@ def _solvers():
         "sup_u_t": -ca.sumsqr(p[13] * Z_HAT - mu_d),
         "sup_Phi_F": -phi_sq,
     }
+    # iterates may leave the set where c_1 > 0 (NaN there): ipopt backtracks, quietly
     opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
+            "show_eval_warnings": False,
             "ipopt.tol": 1e-12, "ipopt.max_iter": 500}
     solvers = {k: ca.nlpsol(k, "ipopt", {"x": w, "p": p, "f": f, "g": cons}, opts)
                for k, f in objectives.items()}

@@ -78,6 +78,14 @@ def print_table(rows, choice, out):
                   f"{choice['u_t_bar']:.4g} m/s^2)\n")
 
 
+def _mode_line(name, s):
+    shares = ", ".join(f"{g} {100 * v:.0f}%" for g, v in
+                       sorted(s["participation"].items(), key=lambda kv: -kv[1]) if v >= 0.01)
+    return (f"  {name}: lambda = {s['eigenvalue'][0]:.6g}{s['eigenvalue'][1]:+.6g}j, time "
+            f"constant {s['time_constant']:.4g} s, visibility {s['visibility']:.2g}; lives in "
+            f"{', '.join(s['lives_in'])} (participation: {shares})\n")
+
+
 def print_linearization(lin, out):
     eq = lin["equilibrium"]
     out.write(f"  design model: plant (3)-(6) without coupling + theta1..3, 21 states; attitude "
@@ -85,38 +93,29 @@ def print_linearization(lin, out):
     out.write(f"  hover equilibrium: theta_hat = (theta_a, theta_a, theta_b), Q_eq = "
               f"{np.round(eq['Q_eq'], 6).tolist()}, u_t = {eq['u_t']:.6g} m/s^2, "
               f"|rates| there = {eq['rate_residual']:.2e}\n")
-    out.write(f"  neutral directions (|lambda| <= {L.NEUTRAL_RTOL:g} ||A||, ||A|| = "
-              f"{lin['norm_A']:.4g}): {lin['neutral_count']} (null space dimension "
-              f"{lin['null_dim']}{', semisimple' if lin['semisimple'] else ', NOT semisimple'})"
-              f", in {sorted({g for d in lin['neutral_directions'] for g in d})}: estimate "
-              f"combinations that produce no torque (over-parameterization of theta_a, theta_b)"
-              f"; largest |lambda| among them {lin['neutral_max_abs']:.2e}\n")
-    s = lin.get("slowest")
-    if s:
-        shares = ", ".join(f"{g} {100 * v:.0f}%" for g, v in
-                           sorted(s["participation"].items(), key=lambda kv: -kv[1]) if v >= 0.01)
-        out.write(f"  slowest mode: lambda = {s['eigenvalue'][0]:.6g}{s['eigenvalue'][1]:+.6g}j, "
-                  f"time constant {s['time_constant']:.4g} s; lives in {', '.join(s['lives_in'])}"
-                  f" (participation: {shares})\n")
-        f = lin["fastest"]
-        out.write(f"  fastest mode: lambda = {f['eigenvalue'][0]:.6g}{f['eigenvalue'][1]:+.6g}j, "
-                  f"in {', '.join(f['lives_in'])}; {'UNSTABLE' if lin['unstable'] else 'stable'}"
-                  f"; smallest damping ratio {lin['min_damping']:.3g}\n")
+    sv = ", ".join(f"{x:.3g}" for x in lin["torque_block_singular_values"])
+    out.write(f"  neutral directions: {lin['neutral_count']} = 6 - rank of d(Omega')/d(theta2_hat,"
+              f" theta3_hat) (singular values {sv}): estimate combinations producing no torque, "
+              f"a continuum of equilibria (||A N|| / ||A|| = {lin['null_residual']:.1e})\n")
+    if "slowest_visible" in lin:
+        out.write(_mode_line("slowest mode (the tracking errors' time constant)",
+                             lin["slowest_visible"]))
+    if "slowest" in lin and lin.get("slowest") != lin.get("slowest_visible"):
+        out.write(_mode_line(f"slowest mode overall: a weakly identifiable estimate "
+                             f"combination ({lin['weak_count']} weak singular value(s) of the "
+                             f"torque block)", lin["slowest"]))
+    if "fastest" in lin:
+        out.write(_mode_line("fastest mode", lin["fastest"]))
+        out.write(f"  {'UNSTABLE' if lin['unstable'] else 'every non-neutral mode decays'}; "
+                  f"smallest damping ratio {lin['min_damping']:.3g}\n")
     ev = [complex(*e) for e in lin["eigenvalues"]]
-    out.write("  eigenvalues: " + ", ".join(
+    out.write("  eigenvalues (non-neutral): " + ", ".join(
         f"{e.real:.4g}{e.imag:+.4g}j" if abs(e.imag) > 0 else f"{e.real:.4g}"
         for e in ev if e.imag >= 0) + " (conjugates omitted)\n")
 
 
 def linearization_summary(cfg):
-    lin = L.analyze(cfg)
-    lam = np.array([complex(*e) for e in lin["eigenvalues"]])
-    tol = L.NEUTRAL_RTOL * lin["norm_A"]
-    active = lam[np.abs(lam) > tol]
-    neutral = lam[np.abs(lam) <= tol]
-    lin["neutral_max_abs"] = float(np.max(np.abs(neutral))) if len(neutral) else 0.0
-    lin["min_damping"] = float(np.min(-active.real / np.abs(active))) if len(active) else math.nan
-    return lin
+    return L.analyze(cfg)
 
 
 def simulate_summary(cfg, seconds, out):

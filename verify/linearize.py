@@ -20,11 +20,26 @@ eps_M F_d), mu_d = -theta_a, Q = Q_d(mu_d) of (15)-(16), Omega = 0. `hover_equil
 checks that the rates vanish there (they do only if the projections are inactive, i.e. under
 Assumption 2).
 
-Some estimate directions do not act on the loop at hover (e.g. the component of theta3_hat
-along the body z axis, which S(z_hat) in (68) annihilates): they form a continuum of
-equilibria, eigenvalue exactly 0 with the eigenvector in the estimates. They are reported as
-*neutral* and excluded from the slowest decaying mode, which is what the time constant is
-about.
+Neutral directions. theta2_hat and theta3_hat (6 numbers) act on the loop only through the
+torque (68), a 3-vector (the over-parameterization the paper notes): the combinations that
+produce no torque at hover form a continuum of equilibria, eigenvalue exactly 0. They are found
+structurally, as the null space of the 3 x 6 block d(Omega')/d(theta2_hat, theta3_hat) of the
+Jacobian (whose other rows are exactly zero at hover: the projections are inactive and Omega_d
+does not depend on these estimates), not by a tolerance on eigenvalues; the other eigenvalues
+are those of A on the complement of that null space.
+
+Weakly identifiable estimate modes. Under a disturbance the hover attitude tilts, and the yaw
+row of that torque block gets entries of the size of the tilt (~1e-4 relative for the default
+vehicle): one more estimate combination acts, but only through a yaw torque of that size, and
+its mode decays at a rate of order (that ratio)^2 (time constants of 1e5-1e7 s), leaving
+tracking errors below a percent of the estimate error meanwhile. One such mode per singular
+value of the block below WEAK_RTOL of the largest (and above the rank threshold) is
+reported as *weak*: the slowest non-neutral mode overall is always reported, and the time
+constant of the tracking errors (what `vtolgen gains` and the tuner quote as the closed loop's
+time constant) is the slowest mode outside the neutral and weak ones. Each mode also carries
+its visibility nu_k = ||S_e^-1 v_k^e|| ||w_k S|| (v_k right, w_k left eigenvector, e: the rows
+of p, v, eps, Omega; S: 1 m, 1 m/s, 0.1, 1 rad/s and the projection radii): the most a unit
+scaled initial perturbation can put into the tracking errors through that mode.
 """
 import functools
 import math
@@ -51,11 +66,13 @@ for _name, _size, _unit, _doc in GROUPS:
     _o += _size
 ERROR_GROUPS = ("p", "v", "eps", "omega")  # the tracking errors at a hover reference
 
-# A singular value (resp. eigenvalue modulus) below NEUTRAL_RTOL * ||A||_2 counts as zero:
-# backward-stable eigensolvers perturb eigenvalues by O(1e-16 ||A|| cond); 1e-9 leaves six
-# orders of headroom and still classifies as decaying any mode faster than ~1e-9 ||A|| 1/s
-# (for ||A|| ~ 1e3 1/s: time constants below ~1e6 s).
-NEUTRAL_RTOL = 1e-9
+# Rank decision on the 3 x 6 torque block: its singular values are O(1) relative to the largest,
+# or zero up to rounding (~1e-16); a structurally small but real entry (the yaw row under a
+# disturbance, ~1e-4 relative) is far above 1e-10.
+RANK_RTOL = 1e-10
+# A singular value of the torque block below WEAK_RTOL of the largest (but above RANK_RTOL)
+# marks a weakly identifiable estimate combination (see the module docstring).
+WEAK_RTOL = 1e-2
 
 
 def plant_rates_3_6(Q, v, Omega, u_t, torque, P, theta_a, theta_b):
@@ -206,71 +223,114 @@ def jacobian_at_hover(cfg, dist=None):
     return np.asarray(A), np.asarray(C), eq
 
 
-def modes(A):
-    """Eigen-analysis of A: neutral directions (null space), decaying/growing modes, slowest.
+def state_scales(cfg):
+    """S: 1 m, 1 m/s, 0.1 (half-angle), 1 rad/s, the projection radii delta_a + k_theta,
+    delta_a, delta_b for the estimates."""
+    v = cfg.values
+    return np.concatenate([np.ones(6), 0.1 * np.ones(3), np.ones(3),
+                           (v["delta_a"] + v["k_theta"]) * np.ones(3), v["delta_a"] * np.ones(3),
+                           v["delta_b"] * np.ones(3)])
 
-    Returns a dict: eigenvalues (sorted by real part, slowest first), neutral_count,
-    null_dim (from the SVD), semisimple (null_dim == neutral_count: no secular drift),
-    null_basis (columns), slowest (index into the eigen-decomposition), V, W."""
+
+def modes(A, scales=None):
+    """Eigen-analysis of A: the structural null space (neutral directions), the eigenvalues on
+    its complement with right/left eigenvectors of A, each mode's visibility in the tracking
+    errors, the slowest mode and the slowest visible mode (indices into `eigenvalues`)."""
+    scales = np.ones(N_CHART) if scales is None else np.asarray(scales, dtype=float)
     normA = np.linalg.norm(A, 2)
-    lam, V = np.linalg.eig(A)
-    W = np.linalg.inv(V)
-    neutral = np.abs(lam) <= NEUTRAL_RTOL * normA
-    sv = np.linalg.svd(A, compute_uv=False)
-    null_dim = int(np.sum(sv <= NEUTRAL_RTOL * normA))
-    _, _, Vt = np.linalg.svd(A)
-    null_basis = Vt[N_CHART - null_dim:, :].T if null_dim else np.zeros((N_CHART, 0))
-    active = np.where(~neutral)[0]
-    slowest = int(active[np.argmax(lam.real[active])]) if len(active) else None
+    est = np.r_[GROUP_SLICES["theta2"], GROUP_SLICES["theta3"]]
+    rows = np.r_[GROUP_SLICES["omega"]]
+    M = A[np.ix_(rows, est)]
+    others = np.delete(np.arange(N_CHART), rows)
+    # the structural claim: theta2, theta3 enter the rates through Omega' only
+    off_block = float(np.max(np.abs(A[np.ix_(others, est)]))) if len(others) else 0.0
+    svM = np.linalg.svd(M, compute_uv=False)
+    _, _, VtM = np.linalg.svd(M)
+    rank = int(np.sum(svM > RANK_RTOL * svM[0])) if svM[0] > 0 else 0
+    k = len(est) - rank
+    N = np.zeros((N_CHART, k))
+    N[est, :] = VtM[rank:, :].T
+    null_residual = float(np.linalg.norm(A @ N) / normA) if k else 0.0
+    # orthonormal complement of N
+    Q, _ = np.linalg.qr(np.hstack([N, np.eye(N_CHART)]))
+    T = np.hstack([N, Q[:, k:N_CHART]])
+    Z = T.T @ A @ T
+    X, Y = Z[:k, k:], Z[k:, k:]
+    lam, VY = np.linalg.eig(Y)
+    WY = np.linalg.inv(VY)
+    V = T @ np.vstack([X @ VY / lam[None, :], VY]) if k else T @ VY
+    W = np.hstack([np.zeros((len(lam), k)), WY]) @ T.T
+    E = np.r_[GROUP_SLICES["p"], GROUP_SLICES["v"], GROUP_SLICES["eps"], GROUP_SLICES["omega"]]
+    vis = (np.linalg.norm(V[E, :] / scales[E, None], axis=0)
+           * np.linalg.norm(W * scales[None, :], axis=1))
+    # weak modes: as many as weak singular values, the slowest of the modes living mostly
+    # (> 50 %) in theta2_hat, theta3_hat
+    n_weak = int(np.sum((svM > RANK_RTOL * svM[0]) & (svM < WEAK_RTOL * svM[0]))) if rank else 0
+    in_est = np.array([np.sum(np.abs(V[est, i] * W[i, est])) / np.sum(np.abs(V[:, i] * W[i, :]))
+                       for i in range(len(lam))])
+    cand = [i for i in np.argsort(-lam.real) if in_est[i] > 0.5]
+    weak = np.zeros(len(lam), bool)
+    weak[cand[:n_weak]] = True
+    slowest = int(np.argmax(lam.real)) if len(lam) else None
+    rest = np.where(~weak)[0]
+    slowest_visible = int(rest[np.argmax(lam.real[rest])]) if len(rest) else None
     order = np.argsort(-lam.real)
-    return {"eigenvalues": lam, "order": order, "neutral": neutral,
-            "neutral_count": int(np.sum(neutral)), "null_dim": null_dim,
-            "semisimple": null_dim == int(np.sum(neutral)), "null_basis": null_basis,
-            "slowest": slowest, "V": V, "W": W, "normA": normA}
+    return {"eigenvalues": lam, "order": order, "V": V, "W": W, "visibility": vis,
+            "weak": weak, "n_weak": n_weak,
+            "neutral_count": k, "null_basis": N, "null_residual": null_residual,
+            "off_block": off_block, "torque_block_sv": svM, "slowest": slowest,
+            "slowest_visible": slowest_visible, "normA": normA}
 
 
-def slowest_decay_rate(A):
-    """sigma = -max Re(lambda) over the non-neutral modes (> 0: every such mode decays)."""
-    m = modes(A)
-    if m["slowest"] is None:
+def slowest_decay_rate(A, scales=None):
+    """sigma = -Re(lambda) of the slowest mode outside the neutral and weak ones (> 0: decays)."""
+    m = modes(A, scales)
+    if m["slowest_visible"] is None:
         return math.inf
-    return float(-m["eigenvalues"][m["slowest"]].real)
+    return float(-m["eigenvalues"][m["slowest_visible"]].real)
+
+
+def _mode_entry(m, k):
+    lam = m["eigenvalues"][k]
+    shares = participation(m["V"], m["W"], k)
+    sig = -lam.real
+    return {"eigenvalue": [float(lam.real), float(lam.imag)], "decay_rate": float(sig),
+            "time_constant": float(1.0 / sig) if sig > 0 else math.inf,
+            "damping": float(sig / abs(lam)) if abs(lam) > 0 else math.nan,
+            "visibility": float(m["visibility"][k]), "weak": bool(m["weak"][k]),
+            "participation": shares, "lives_in": dominant(shares)}
 
 
 def analyze(cfg, dist=None):
     """The linearization summary `vtolgen gains` prints (a JSON-ready dict)."""
     A, C, (xq, Q_eq, ref, d, resid) = jacobian_at_hover(cfg, dist)
-    m = modes(A)
+    m = modes(A, state_scales(cfg))
     lam = m["eigenvalues"]
-    k = m["slowest"]
+    u_t = np.asarray(closed_loop(cfg.n)["chart_out"](chart_of(xq, Q_eq)[0], cfg.vector(), d,
+                                                     ref, Q_eq)[0]).item()
     out = {
         "state": [f"{g}[{i}]" for g, size, *_ in GROUPS for i in range(size)],
         "attitude_parametrization": "chart Q = Q_eq ⊙ (sqrt(1-eps^T eps), eps), eps in R^3",
         "equilibrium": {"Q_eq": Q_eq.tolist(), "theta_a": d[0:3].tolist(),
-                        "theta_b": d[3:6].tolist(), "rate_residual": resid,
-                        "u_t": float(np.asarray(closed_loop(cfg.n)["chart_out"](
-                            chart_of(xq, Q_eq)[0], cfg.vector(), d, ref, Q_eq)[0]).item())},
-        "eigenvalues": [[float(lam[i].real), float(lam[i].imag)] for i in m["order"]],
-        "neutral_count": m["neutral_count"], "null_dim": m["null_dim"],
-        "semisimple": m["semisimple"],
+                        "theta_b": d[3:6].tolist(), "rate_residual": resid, "u_t": float(u_t)},
+        "neutral_count": m["neutral_count"], "weak_count": m["n_weak"],
         "neutral_directions": [dominant(group_weights(m["null_basis"][:, j]))
-                               for j in range(m["null_dim"])],
+                               for j in range(m["neutral_count"])],
+        "null_residual": m["null_residual"], "off_block": m["off_block"],
+        "torque_block_singular_values": m["torque_block_sv"].tolist(),
+        "modes": [_mode_entry(m, i) for i in m["order"]],
+        "eigenvalues": [[float(lam[i].real), float(lam[i].imag)] for i in m["order"]],
         "norm_A": m["normA"],
     }
-    if k is not None:
-        shares = participation(m["V"], m["W"], k)
-        sig = -lam[k].real
-        out["slowest"] = {
-            "eigenvalue": [float(lam[k].real), float(lam[k].imag)],
-            "decay_rate": float(sig),
-            "time_constant": float(1.0 / sig) if sig > 0 else math.inf,
-            "participation": shares, "lives_in": dominant(shares),
-        }
-        act = [i for i in range(N_CHART) if not m["neutral"][i]]
-        out["unstable"] = bool(max(lam[i].real for i in act) >= 0)
-        fastest = max(act, key=lambda i: abs(lam[i]))
-        out["fastest"] = {"eigenvalue": [float(lam[fastest].real), float(lam[fastest].imag)],
-                          "lives_in": dominant(participation(m["V"], m["W"], fastest))}
+    if m["slowest"] is not None:
+        out["slowest"] = _mode_entry(m, m["slowest"])
+    if m["slowest_visible"] is not None:
+        out["slowest_visible"] = _mode_entry(m, m["slowest_visible"])
+    out["unstable"] = bool(np.max(lam.real) >= 0) if len(lam) else False
+    if len(lam):
+        fastest = int(np.argmax(np.abs(lam)))
+        out["fastest"] = _mode_entry(m, fastest)
+        out["min_damping"] = float(np.min(-lam.real / np.abs(lam)))
     return out
 
 
@@ -341,20 +401,22 @@ def standard_perturbation(cfg):
                            0.1 * v["delta_b"] * base[[2, 0, 1]] / np.linalg.norm(base)])
 
 
-def check_against_simulation(cfg, amplitudes=(1e-2, 5e-3), horizon=None, max_steps=60000):
+def check_against_simulation(cfg, amplitudes=(1e-2, 5e-3), horizon=None, max_steps=60000,
+                             mode="visible"):
     """Simulate the nonlinear design model from y_eq + a * d (d = standard_perturbation) and
     compare with the linear prediction expm(A t) a d, for each amplitude a; and measure the
     decay rate of the slowest mode's modal coordinate w_k^H y(t) in the nonlinear run started
-    on that mode.
+    on that mode (mode="visible": the slowest visible in the tracking errors; "all": the
+    slowest of all).
 
     For a correct Jacobian the relative discrepancy is O(a) (the first neglected term is
     quadratic), so halving a halves it: `ratio` near 0.5 is the computed evidence."""
     A, C, (xq_eq, Q_eq, ref, dist, resid) = jacobian_at_hover(cfg)
-    m = modes(A)
+    m = modes(A, state_scales(cfg))
     lam = m["eigenvalues"]
-    k = m["slowest"]
+    k = m["slowest_visible"] if mode == "visible" else m["slowest"]
     sigma = -lam[k].real
-    fast = max(abs(l) for l, nz in zip(lam, m["neutral"]) if not nz)
+    fast = float(np.max(np.abs(lam)))
     # RK4 with |lambda| dt <= 0.2: local error (0.2)^5/120 ~ 3e-6 of the fastest mode per step
     dt = 0.2 / fast
     if horizon is None:

@@ -1,8 +1,9 @@
 """Gain search (issue 6, item 3): gains that satisfy the chosen conditions, respect the
 vehicle's thrust and torque limits, and maximize the slowest decay rate of the closed loop.
 
-Objective: sigma = -max Re(lambda) over the non-neutral modes of the hover Jacobian
-(verify/linearize.py), i.e. 1 / (slowest time constant).
+Objective: sigma = -Re(lambda) of the slowest mode of the hover Jacobian that is visible in the
+tracking errors (verify/linearize.py: neutral directions and invisible estimate modes left
+out), i.e. 1 / (the tracking errors' slowest time constant).
 Constraints, by mode:
   theorem    every condition row of verify/gains.py (Assumptions 1-2, signs, (59),
              delta_mud > 0, (62)-(63) with the tool's eps_q), each with a relative margin of
@@ -178,15 +179,14 @@ def evaluate(cfg, g, mode, limits, best=None, simulate=True):
     rows, _ = G.evaluate(c, max_thrust=limits.max_thrust, extremes=False)
     viol, bad = condition_violation(rows, mode, limits.margin)
     A, _, _ = L.jacobian_at_hover(c)
-    m = L.modes(A)
+    m = L.modes(A, L.state_scales(c))
     lam = m["eigenvalues"]
-    act = ~m["neutral"]
-    sigma = float(-np.max(lam.real[act]))
-    fastest = float(np.max(np.abs(lam[act])))
+    sigma = float(-lam[m["slowest_visible"]].real)
+    fastest = float(np.max(np.abs(lam)))
     if fastest > limits.max_rate:
         viol += fastest / limits.max_rate - 1
         bad.append("rate")
-    zeta = float(np.min(-lam.real[act] / np.abs(lam[act])))
+    zeta = float(np.min(-lam.real / np.abs(lam)))
     if zeta < limits.min_damping:
         viol += limits.min_damping - zeta
         bad.append("damping")

@@ -1,0 +1,111 @@
+"""`vtolgen gains` end to end, and the gain search on a small budget (issue 6, items 1 and 3)."""
+import json
+import math
+
+import numpy as np
+import pytest
+
+from vtolgen import CONFIGS, DEFAULT_CONFIG
+from vtolgen.cli import main
+from vtolgen.derive import config as config_mod
+from vtolgen.verify import gains as G
+from vtolgen.verify import linearize as L
+from vtolgen.verify import tuning as T
+from vtolgen.verify.gains_cmd import toml_of
+
+THEOREM = CONFIGS / "theorem.toml"
+
+
+def test_theorem_config_strict_passes_and_json_matches(tmp_path, capsys):
+    out = tmp_path / "g.json"
+    assert main(["gains", "--config", str(THEOREM), "--strict", "--json", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "verdict: all hold" in text and "FAIL" not in text
+    rep = json.loads(out.read_text())
+    assert rep["verdict"] is True and rep["failing"] == []
+    cfg = config_mod.load(THEOREM)
+    rows, choice = G.evaluate(cfg)
+    assert [r["key"] for r in rep["conditions"]] == [r.key for r in rows]
+    for a, b in zip(rep["conditions"], rows):
+        assert a["passed"] == b.passed
+        if b.value is not None and math.isfinite(b.value):
+            assert a["value"] == pytest.approx(b.value, rel=1e-12, abs=1e-300)
+    assert rep["eps_q"]["eps_q"] == pytest.approx(choice["eps_q"], rel=1e-12)
+    lin = L.analyze(cfg)
+    assert rep["linearization"]["slowest_visible"]["time_constant"] == pytest.approx(
+        lin["slowest_visible"]["time_constant"], rel=1e-12)
+    assert f"time constant {lin['slowest_visible']['time_constant']:.4g} s" in text
+
+
+def test_default_config_table_and_strict_exit_code(tmp_path, capsys):
+    out = tmp_path / "d.json"
+    code = main(["gains", "--config", str(DEFAULT_CONFIG), "--strict", "--json", str(out),
+                 "--max-thrust", "19.62"])
+    text = capsys.readouterr().out
+    rep = json.loads(out.read_text())
+    rows, _ = G.evaluate(config_mod.load(DEFAULT_CONFIG), max_thrust=19.62)
+    assert rep["failing"] == G.failing(rows)
+    assert code == (0 if G.verdict(rows) else 1)
+    for key in rep["failing"]:
+        assert any(r.key == key and not r.passed for r in rows)
+    for eq in ("(58)", "(59)", "(60)", "(62)", "(63)", "Assumption 1", "Assumption 2"):
+        assert eq in text
+    assert "Linearization at hover" in text and "slowest mode" in text
+
+
+def test_simulate_option_reports_the_manoeuvre(capsys):
+    assert main(["gains", "--config", str(THEOREM), "--simulate", "3"]) == 0
+    text = capsys.readouterr().out
+    assert "standard manoeuvre" in text and "t =    3.00 s" in text
+
+
+def test_bad_config_is_a_clear_error(tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    bad.write_text(DEFAULT_CONFIG.read_text().replace("k1 =", "k_one ="))
+    assert main(["gains", "--config", str(bad)]) == 2
+    assert "gains.k_one" in capsys.readouterr().err
+
+
+def test_toml_writer_round_trips(tmp_path):
+    cfg = config_mod.load(THEOREM)
+    p = tmp_path / "t.toml"
+    p.write_text(toml_of(cfg))
+    back = config_mod.load(p)
+    np.testing.assert_array_equal(back.vector(), cfg.vector())
+    assert back.n == cfg.n and back.bounds == cfg.bounds
+    assert back.plant["coupling"] == cfg.plant["coupling"]
+    np.testing.assert_array_equal(back.plant["disturbance_force"], cfg.plant["disturbance_force"])
+
+
+def test_tuner_small_budget_finds_a_feasible_improvement():
+    """From the default gains (which violate the tuner's damping limit: its slowest mode is
+    lightly damped), a small search in practical mode ends feasible and faster, and its result
+    re-evaluated from scratch satisfies what the tuner claims."""
+    cfg = config_mod.load(DEFAULT_CONFIG)
+    lim = T.Limits.default_for(cfg)
+    start = T.evaluate(cfg, T.gains_of(cfg), "practical", lim)
+    best, hist, n = T.tune(cfg, "practical", lim, samples=40, budget=160, starts=1,
+                           es_budget=60, seed=3)
+    assert n <= 160 + 6 * len(T.FREE)   # the relax pass adds at most 6 per gain
+    assert best.feasible
+    assert not start.feasible or best.sigma > start.sigma
+    c = T.config_with(cfg, best.gains)
+    rows, _ = G.evaluate(c, max_thrust=lim.max_thrust, extremes=False)
+    assert all(r.passed for r in rows if r.kind != "info" and r.key not in ("62", "63"))
+    a = L.analyze(c)
+    assert a["slowest_visible"]["decay_rate"] == pytest.approx(best.sigma, rel=1e-12)
+    assert a["fastest"]["eigenvalue"][0] ** 2 + a["fastest"]["eigenvalue"][1] ** 2 <= \
+        lim.max_rate ** 2 * (1 + 1e-12)
+    assert a["min_damping"] >= lim.min_damping
+    man = T.manoeuvre(c)
+    assert np.all(man["peak_torque"] <= np.asarray(lim.max_torque))
+    assert man["peak_thrust"] <= lim.max_thrust
+
+
+def test_tuner_rejects_bad_input():
+    cfg = config_mod.load(DEFAULT_CONFIG)
+    with pytest.raises(ValueError, match="mode"):
+        T.tune(cfg, "fastest")
+    g = dict(T.gains_of(cfg), kv=0.0)
+    with pytest.raises(ValueError, match="kv"):
+        T.tune(cfg, "practical", start=g, samples=0, budget=1)
