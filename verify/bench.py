@@ -993,6 +993,10 @@ def run_bench(cfg, settings, log=None):
                        ("valgrind", "valgrind"), ("qemu-system-arm", "qemu-system-arm")):
         if not shutil.which(tool):
             raise BenchError(f"{what} not found ({tool}): `make deps` installs the Debian packages")
+    n_gen = json.loads((GENERATED / "manifest.json").read_text())["projection_n"]
+    if cfg.n != n_gen:
+        raise BenchError(f"{cfg.path}: projection.n = {cfg.n} but generated/ was made for "
+                         f"n = {n_gen} (the order is structural: `make generate`)")
     if not (ARM_RT / "startup.c").exists():
         raise BenchError(f"{ARM_RT}/startup.c not found: the bare-metal start of runtime/arm/")
     if log is None:
