@@ -80,11 +80,11 @@ class GeneratedFunction:
         self.ops = self._count_ops()
 
     def _count_ops(self):
+        """Arithmetic operations of the emitted code (after sharing reciprocals), by kind."""
         counts = {}
-        f = self.fn
-        for k in range(f.n_instructions()):
-            op = f.instruction_id(k)
-            kind = (_BIN.get(op) or _UN.get(op) or (None,))[0]
+        nodes, _ = self.ssa()
+        for kind_, op, _ in nodes:
+            kind = (_BIN.get(op) or _UN.get(op) or (None,))[0] if kind_ == "op" else None
             if kind:
                 counts[kind] = counts.get(kind, 0) + 1
         counts["total"] = sum(counts.values())
@@ -126,7 +126,42 @@ class GeneratedFunction:
                 raise NotImplementedError(f"{self.name}: SX op {op} has no C template")
             slot[i_out[0]] = len(nodes)
             nodes.append(node)
-        return nodes, outputs
+        nodes, remap = self.share_reciprocals(nodes)
+        return nodes, [(acc, remap[n]) for acc, n in outputs]
+
+    @staticmethod
+    def share_reciprocals(nodes):
+        """a/b, c/b, 1/b, ... -> r = 1/b once, then a*r, c*r: one division per distinct
+        divisor (returns the new nodes and the map old index -> new index) (a division costs 14 cycles on a Cortex-M4F FPU, a multiplication 1). The
+        result differs from a/b by at most one rounding."""
+        divisors = {}
+        for kind, op, args in nodes:
+            if kind == "op" and op == ca.OP_DIV:
+                divisors[args[1]] = divisors.get(args[1], 0) + 1
+            elif kind == "op" and op == ca.OP_INV:
+                divisors[args[0]] = divisors.get(args[0], 0) + 1
+        shared = {b for b, count in divisors.items() if count >= 2}
+        if not shared:
+            return nodes, {n: n for n in range(len(nodes))}
+        out, remap, recip, shared_new = [], {}, {}, set()
+        for n, (kind, op, args) in enumerate(nodes):
+            args = tuple(remap[a] for a in args)
+            b = args[-1] if args else None
+            if kind == "op" and op in (ca.OP_DIV, ca.OP_INV) and b in shared_new:
+                if b not in recip:
+                    recip[b] = len(out)
+                    out.append(("op", ca.OP_INV, (b,)))
+                if op == ca.OP_INV:
+                    remap[n] = recip[b]
+                else:
+                    remap[n] = len(out)
+                    out.append(("op", ca.OP_MUL, (args[0], recip[b])))
+            else:
+                remap[n] = len(out)
+                out.append((kind, op, args))
+            if n in shared:
+                shared_new.add(remap[n])
+        return out, remap
 
     def schedule(self, nodes, outputs):
         """An emission order that keeps few values alive: depth-first from each output in

@@ -119,15 +119,15 @@ typedef struct {
 typedef char vtolgen_signals_is_packed[(sizeof(vtolgen_signals) == VTOLGEN_SIGNALS_SIZE * sizeof(vtg_real)) ? 1 : -1];
 
 /* Derived constants from the user's config (K_p = k1 Gamma_v^-1, k_alpha (24), ...).
- * ops: add 24, div 14, mul 54, total 92 */
+ * ops: add 24, div 6, mul 63, total 93 */
 void vtolgen_params_derive(const vtolgen_config *VTG_RESTRICT cfg, vtolgen_params *VTG_RESTRICT par);
 
 /* One controller step, the chain (7)-(70): thrust, torque, estimate rates, Q_d, Omega_d.
- * ops: add 771, cmp 30, div 117, minmax 3, mul 848, sqrt 7, total 1776 */
+ * ops: add 771, cmp 30, div 16, minmax 3, mul 961, sqrt 7, total 1788 */
 void vtolgen_controller(const vtolgen_state *VTG_RESTRICT x, const vtolgen_estimates *VTG_RESTRICT est, const vtolgen_reference *VTG_RESTRICT ref, const vtolgen_params *VTG_RESTRICT par, vtolgen_outputs *VTG_RESTRICT out);
 
 /* The split (65) Omega_d' = f_Omega_d + g_Omega_d theta_a, for logging (not needed by a step).
- * ops: add 916, cmp 26, div 150, minmax 1, mul 1032, sqrt 5, total 2130 */
+ * ops: add 916, cmp 26, div 14, minmax 1, mul 1178, sqrt 5, total 2140 */
 void vtolgen_controller_signals(const vtolgen_state *VTG_RESTRICT x, const vtolgen_estimates *VTG_RESTRICT est, const vtolgen_reference *VTG_RESTRICT ref, const vtolgen_params *VTG_RESTRICT par, vtolgen_signals *VTG_RESTRICT sig);
 
 #endif /* VTOLGEN_GENERATED_H */
