@@ -117,3 +117,17 @@ lint-clang-tidy: | $(DEPS_STAMP)
 	clang-tidy --quiet --warnings-as-errors='*' --checks='$(REL_TIDY_CHECKS)' runtime/*.c generated/*.c -- -std=c99 -DVTOLGEN_FLOAT -Igenerated -Iruntime
 
 TEST_STEPS += fuzz-replay fuzz-crashes soak-short reliability-determinism lint
+
+# Exploratory, not in `make test`: the corpus replayed with UBSan's float-divide-by-zero too
+# (not part of -fsanitize=undefined: under IEEE 754 / C99 Annex F x/0 is defined, +-Inf).
+# It shows where the generated code divides by zero in a branch it then discards (the stable
+# forms compute both sides and select): harmless by default, a trap where a flight stack
+# enables FE_DIVBYZERO exceptions (docs/reliability.md, "Floating-point exceptions").
+fuzz-fpe: $(REL_FUZZ_HARNESS) runtime/fuzz/replay.c $(REL_RT_SRC) $(REL_GEN_SRC) $(REL_HDRS) | $(DEPS_STAMP)
+	@mkdir -p $(REL_BUILD)
+	clang $(REL_CFLAGS) $(REL_SAN) -fsanitize=float-divide-by-zero $(REL_INC) $(REL_FUZZ_HARNESS) \
+	  runtime/fuzz/replay.c $(REL_RT_SRC) $(REL_GEN_SRC) -lm -o $(REL_BUILD)/replay-fpe-double
+	@n=0; t=0; for f in runtime/fuzz/corpus/*; do t=$$((t+1)); \
+	  $(REL_BUILD)/replay-fpe-double -q $$f >/dev/null 2>$(REL_BUILD)/fpe.err || { n=$$((n+1)); \
+	  grep -o 'vtolgen_[a-z_]*\.c:[0-9]*' $(REL_BUILD)/fpe.err | head -1; }; done | sort | uniq -c; \
+	  echo "fuzz-fpe: corpus inputs with a division by zero, by first location (above)"
