@@ -25,6 +25,11 @@ typedef char vtolgen_rt_check_rt_params[
 typedef char vtolgen_rt_check_quaternion[
     (sizeof(((vtolgen_state *)0)->q) == 4 * sizeof(vtg_real)) ? 1 : -1];
 
+#ifdef VTOLGEN_FLOAT
+#define VTOLGEN_RT_REAL_MAX FLT_MAX
+#else
+#define VTOLGEN_RT_REAL_MAX DBL_MAX
+#endif
 #define ZERO VTG_R(0.0)
 #define ONE VTG_R(1.0)
 
@@ -40,23 +45,19 @@ static vtg_real flat_get(const void *base, size_t i)
   return v;
 }
 
-/* All n components finite and |x| <= bound. */
+/* All n components finite and |x| <= bound. Branch-free: |x| <= bound is false for NaN and
+ * for +-Inf (bound is finite), so one comparison per component decides. */
 static int all_within(const void *base, size_t n, vtg_real bound)
 {
   size_t i;
-  for (i = 0; i < n; ++i) {
-    vtg_real v = flat_get(base, i);
-    if (!isfinite(v) || !(VTG_FABS(v) <= bound)) return 0;
-  }
-  return 1;
+  int ok = 1;
+  for (i = 0; i < n; ++i) ok &= (VTG_FABS(flat_get(base, i)) <= bound);
+  return ok;
 }
 
 static int all_finite(const void *base, size_t n)
 {
-  size_t i;
-  for (i = 0; i < n; ++i)
-    if (!isfinite(flat_get(base, i))) return 0;
-  return 1;
+  return all_within(base, n, VTOLGEN_RT_REAL_MAX);
 }
 
 /* Euclidean norm, scaled by the largest |component| so that no square overflows. NaN in,
@@ -169,8 +170,12 @@ static vtolgen_rt_status validate(const vtolgen_rt_params *prm, vtolgen_params *
  * caller's finiteness check. */
 static void clip_to_ball(vtg_real v[3], vtg_real rho)
 {
-  vtg_real s = VTG_FMAX(VTG_FMAX(VTG_FABS(v[0]), VTG_FABS(v[1])), VTG_FABS(v[2]));
-  vtg_real u0, u1, u2, m;
+  vtg_real s, u0, u1, u2, m;
+  /* fast path, the common case: ||v||^2 <= rho^2 (false for NaN, Inf, or an overflowed
+   * square, which take the scaled path below). The rounding of ||v||^2 is far inside the
+   * shrink margin of rho, so the stored v still satisfies ||v|| <= delta + eps_alpha. */
+  if ((v[0] * v[0] + v[1] * v[1]) + v[2] * v[2] <= rho * rho) return;
+  s = VTG_FMAX(VTG_FMAX(VTG_FABS(v[0]), VTG_FABS(v[1])), VTG_FABS(v[2]));
   if (!isfinite(v[0]) || !isfinite(v[1]) || !isfinite(v[2]) || s == ZERO) return;
   u0 = v[0] / s;
   u1 = v[1] / s;
@@ -339,12 +344,11 @@ vtolgen_rt_status vtolgen_rt_step(vtolgen_rt *self, const vtolgen_state *state,
   /* the extraction singularity (13), before the generated code divides by u_t and c_1 */
   tol_g = VTOLGEN_RT_SINGULAR_TOL * self->prm.cfg.gravity;
   mu_d_35(self, &self->x, setpoint, mu_d);
+  /* (14); the inputs are bounded by VTOLGEN_RT_INPUT_MAX and the parameters finite, so the
+   * squares cannot overflow in float (an overflow would give Inf and fail at the outputs) */
   {
-    vtg_real e[3];
-    e[0] = -mu_d[0];
-    e[1] = -mu_d[1];
-    e[2] = self->prm.cfg.gravity - mu_d[2];
-    u_t = norm3_scaled(e);                      /* (14) */
+    vtg_real a = self->prm.cfg.gravity - mu_d[2];
+    u_t = VTG_SQRT((mu_d[0] * mu_d[0] + mu_d[1] * mu_d[1]) + a * a);
   }
   {  /* c_1 of (19) without cancellation, as derive/chain.py c1_19: u_t^2 = mu1^2 + mu2^2 + a^2 */
     vtg_real a = self->prm.cfg.gravity - mu_d[2];
@@ -352,22 +356,21 @@ vtolgen_rt_status vtolgen_rt_step(vtolgen_rt *self, const vtolgen_state *state,
   }
   if (!(u_t > tol_g) || !(c1 > tol_g)) return fallback(self, out, VTOLGEN_RT_ERR_SINGULAR);
 
-  vtolgen_controller(&self->x, &self->est, setpoint, &self->par, &self->out);
-  if (!all_finite(&self->out, VTOLGEN_OUTPUTS_SIZE)) return fallback(self, out, VTOLGEN_RT_ERR_OUTPUT);
-  if (!(self->out.u_t > tol_g) || !(self->out.c1 > tol_g))
+  vtolgen_controller(&self->x, &self->est, setpoint, &self->par, out);
+  if (!all_finite(out, VTOLGEN_OUTPUTS_SIZE)) return fallback(self, out, VTOLGEN_RT_ERR_OUTPUT);
+  if (!(out->u_t > tol_g) || !(out->c1 > tol_g))
     return fallback(self, out, VTOLGEN_RT_ERR_SINGULAR);
 
   /* section 4: explicit Euler, then the radial clip */
   for (j = 0; j < 3; ++j) {
-    self->next.theta1[j] = self->est.theta1[j] + dt * self->out.theta1_dot[j];
-    self->next.theta2[j] = self->est.theta2[j] + dt * self->out.theta2_dot[j];
-    self->next.theta3[j] = self->est.theta3[j] + dt * self->out.theta3_dot[j];
+    self->next.theta1[j] = self->est.theta1[j] + dt * out->theta1_dot[j];
+    self->next.theta2[j] = self->est.theta2[j] + dt * out->theta2_dot[j];
+    self->next.theta3[j] = self->est.theta3[j] + dt * out->theta3_dot[j];
   }
   clip_estimates(&self->next, self->rho);
   if (!all_finite(&self->next, VTOLGEN_ESTIMATES_SIZE)) return fallback(self, out, VTOLGEN_RT_ERR_OUTPUT);
 
   self->est = self->next;
-  *out = self->out;
   return VTOLGEN_RT_OK;
 }
 

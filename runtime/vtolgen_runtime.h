@@ -63,7 +63,9 @@
  *     2. explicit Euler with zero-order hold: c_i = theta_i_hat_k + dt * theta_i_dot;
  *     3. radial clip: with rho_i = (delta_i + eps_alpha) * (1 - VTOLGEN_RT_CLIP_SHRINK),
  *        delta_1 = delta_a + k_theta, delta_2 = delta_a, delta_3 = delta_b:
- *        with s = max_j |c_ij|, u = c_i / s, m = sqrt(u_1^2 + u_2^2 + u_3^2) (= ||c_i|| / s):
+ *        theta_i_hat_{k+1} = c_i if (c_i1^2 + c_i2^2) + c_i3^2 <= rho_i^2 (the common case);
+ *        otherwise, with s = max_j |c_ij|, u = c_i / s, m = sqrt(u_1^2 + u_2^2 + u_3^2)
+ *        (= ||c_i|| / s):
  *        theta_i_hat_{k+1} = (u / m) * rho_i   if m > rho_i / s   (i.e. ||c_i|| > rho_i),
  *                            c_i               otherwise (also for c_i = 0).
  *        (Scaled so that nothing overflows or becomes subnormal for any finite c_i;
@@ -225,7 +227,6 @@ typedef struct {
   vtg_real mu_d3_bar;        /* (59), m/s^2 */
   /* work buffers of a step, sized by the generated layouts */
   vtolgen_state x;           /* the state, quaternion normalized */
-  vtolgen_outputs out;       /* the generated outputs before they are checked */
   vtolgen_estimates next;    /* the updated estimates before they are checked */
   unsigned long magic;       /* VTOLGEN_RT_MAGIC once init succeeded */
 } vtolgen_rt;
@@ -246,7 +247,9 @@ vtolgen_rt_status vtolgen_rt_set_params(vtolgen_rt *self, const vtolgen_rt_param
 /* Estimates to zero (e.g. on arming). */
 vtolgen_rt_status vtolgen_rt_reset(vtolgen_rt *self);
 
-/* One control period: see sections 3-6. out must not be NULL to receive the outputs. */
+/* One control period: see sections 3-6. out must not be NULL to receive the outputs, and must
+ * not overlap state, setpoint or the controller object (the generated code takes restrict
+ * pointers). */
 vtolgen_rt_status vtolgen_rt_step(vtolgen_rt *self, const vtolgen_state *state,
                                   const vtolgen_reference *setpoint, vtg_real dt,
                                   vtolgen_outputs *out);

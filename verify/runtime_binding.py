@@ -85,6 +85,9 @@ def euler_clip(est, est_dot, dt, rho):
     nxt = np.asarray(est, dtype=np.float64) + np.float64(dt) * np.asarray(est_dot, dtype=np.float64)
     for i in range(3):
         c = nxt[3 * i:3 * i + 3]
+        with np.errstate(over="ignore", invalid="ignore"):
+            if (c[0] * c[0] + c[1] * c[1]) + c[2] * c[2] <= rho[i] * rho[i]:
+                continue  # the C's fast path: inside the ball
         s = max(max(abs(c[0]), abs(c[1])), abs(c[2]))
         if not np.all(np.isfinite(c)) or s == 0:
             continue
