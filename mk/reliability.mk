@@ -69,15 +69,20 @@ fuzz: $(REL_BUILD)/fuzz-double $(REL_BUILD)/fuzz-float
 	    grep -E '^(#[0-9]+ +DONE|stat::|==|SUMMARY|INVARIANT|fuzz_step)' ; \
 	done
 
-fuzz-merge: $(REL_BUILD)/fuzz-double $(REL_BUILD)/fuzz-float
-	mkdir -p $(REL_BUILD)/merged
-	$(REL_BUILD)/fuzz-double -merge=1 -max_len=$(FUZZ_MAX_LEN) $(REL_BUILD)/merged runtime/fuzz/corpus \
-	  $(wildcard $(REL_BUILD)/corpus-double) $(wildcard $(REL_BUILD)/corpus-float)
-	cp -n $(REL_BUILD)/merged/* runtime/fuzz/corpus/ 2>/dev/null || true
+# Set-cover merge (the fewest inputs that keep every coverage feature) of the committed corpus
+# and the campaigns' inputs; the hand-made seeds stay, new inputs are added under their sha1.
+fuzz-merge: $(REL_BUILD)/fuzz-double
+	rm -rf $(REL_BUILD)/merged && mkdir -p $(REL_BUILD)/merged
+	$(REL_BUILD)/fuzz-double -set_cover_merge=1 -max_len=$(FUZZ_MAX_LEN) $(REL_BUILD)/merged \
+	  runtime/fuzz/corpus $(wildcard $(REL_BUILD)/corpus-double) $(wildcard $(REL_BUILD)/corpus-float)
+	@seeds=$$(sha1sum runtime/fuzz/corpus/seed_* | cut -d' ' -f1); n=0; \
+	for f in $(REL_BUILD)/merged/*; do b=$$(basename $$f); \
+	  echo "$$seeds" | grep -q $$b || [ -e runtime/fuzz/corpus/$$b ] || { cp $$f runtime/fuzz/corpus/$$b; n=$$((n+1)); }; \
+	done; echo "fuzz-merge: $$n new inputs in runtime/fuzz/corpus (commit them)"
 
 # --- soak (verify/soak.py drives runtime/soak/soak.c, the float runtime in the loop) ----------
 soak: $(STAMP) $(DEPS_STAMP)
-	$(PY) -m vtolgen.verify.soak long --json $(REL_BUILD)/soak-long.json
+	$(PY) -m vtolgen.verify.soak long --json $(REL_BUILD)/soak-long.json --plot $(REL_BUILD)/soak-long.png
 
 soak-short: $(STAMP) $(DEPS_STAMP)
 	$(PY) -m vtolgen.verify.soak short --json $(REL_BUILD)/soak-short.json

@@ -293,6 +293,38 @@ def summary(rep):
     return "\n".join(lines)
 
 
+def plot_trace(csv_path, png_path, rep, cfg):
+    """The soak in one picture: the tracking error (max per 100 ms) and the estimates against
+    their balls, with the faults marked (matplotlib, from the [plot] extra)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    d = np.genfromtxt(csv_path, delimiter=",", names=True)
+    v = cfg.values
+    bounds = (v["delta_a"] + v["k_theta"] + v["eps_alpha"], v["delta_a"] + v["eps_alpha"],
+              v["delta_b"] + v["eps_alpha"])
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(11, 6), sharex=True)
+    a1.semilogy(d["t"], d["e_max"], lw=0.6, label="||p - r|| (max per 100 ms)")
+    for f in rep["faults"]:
+        a1.axvline(f["t_start"], color="tab:red", lw=0.4, alpha=0.6)
+    a1.set_ylabel("tracking error, m")
+    a1.legend(loc="upper right", fontsize=8)
+    a1.set_title(f"soak: {rep['steps']} steps at {rep['rate_hz']:.0f} Hz, {rep['precision']} runtime; "
+                 f"red: the {len(rep['faults'])} injected faults")
+    for i, b in enumerate(bounds):
+        a2.plot(d["t"], d[f"theta{i + 1}"] / b, lw=0.6,
+                label=f"||theta{i + 1}|| / (delta_{i + 1} + eps_alpha)")
+    a2.axhline(1.0, color="k", lw=0.8)
+    a2.set_ylim(0, 1.05)
+    a2.set_xlabel("t, s")
+    a2.legend(loc="upper right", fontsize=8)
+    fig.tight_layout()
+    Path(png_path).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(png_path, dpi=110)
+    plt.close(fig)
+    return Path(png_path)
+
+
 # --- determinism --------------------------------------------------------------------------------
 
 def _ulp_diff(a, b):
@@ -386,15 +418,20 @@ def main(argv=None):
     ap.add_argument("--config", default=str(DEFAULT_CONFIG))
     ap.add_argument("--json", help="write the report to this file")
     ap.add_argument("--trace", action="store_true", help="also write a CSV trace (every 100 steps)")
+    ap.add_argument("--plot", help="with a soak: draw the trace to this PNG")
     args = ap.parse_args(argv)
     try:
         if args.what == "determinism":
             rep, bad = determinism(args.config)
             text = determinism_summary(rep)
         else:
-            rep, bad = soak(args.what, args.config, trace=args.trace or args.what == "long",
+            rep, bad = soak(args.what, args.config,
+                            trace=bool(args.trace or args.plot or args.what == "long"),
                             progress=args.what == "long")
             text = summary(rep)
+            if args.plot:
+                plot_trace(OUT_DIR / f"soak-{args.what}-trace.csv", args.plot, rep,
+                           config_mod.load(args.config))
     except (SoakError, config_mod.ConfigError) as e:
         print(f"soak: {e}", file=sys.stderr)
         return 2
