@@ -33,6 +33,7 @@ import numpy as np
 from vtolgen.derive import chain
 
 from . import plant as plant_mod
+from .runtime_binding import clip_radii, euler_clip
 
 LOG = chain.STEP_OUTPUTS                      # what one controller step computes (the C struct)
 O_THRUST = LOG.offsets["thrust"]
@@ -44,7 +45,6 @@ O_QT, O_OD = LOG.offsets["q_tilde"], LOG.offsets["omega_d"]
 _STEP_IN_ALL = np.concatenate([np.arange(chain.OUTPUTS.offsets[f.name],
                                          chain.OUTPUTS.offsets[f.name] + f.size) for f in LOG.fields])
 SINGULAR_TOL = 1e-9   # as verify/eval_cmd.py and runtime/vtolgen_runtime.h (double)
-CLIP_SHRINK = 8.0 * np.finfo(float).eps      # VTOLGEN_RT_CLIP_SHRINK of the double runtime
 
 
 class SimulationError(RuntimeError):
@@ -53,40 +53,16 @@ class SimulationError(RuntimeError):
 
 # --- the adaptive controller ---------------------------------------------------------------
 
-def clip_radii(cfg):
-    """rho_i = (delta_i + eps_alpha)(1 - CLIP_SHRINK) with delta_1 = delta_a + k_theta,
-    delta_2 = delta_a, delta_3 = delta_b (runtime/vtolgen_runtime.h, section 4)."""
-    v = cfg.values
-    deltas = (v["delta_a"] + v["k_theta"], v["delta_a"], v["delta_b"])
-    return tuple((d + v["eps_alpha"]) * (1.0 - CLIP_SHRINK) for d in deltas)
-
-
 def projection_bounds(cfg):
     """delta_i + eps_alpha: the bounds ||theta_i_hat|| < delta_i + eps_alpha of Section IV."""
     v = cfg.values
     return tuple(d + v["eps_alpha"] for d in (v["delta_a"] + v["k_theta"], v["delta_a"], v["delta_b"]))
 
 
-def scaled_norm(c):
-    """||c|| computed as s ||c / s|| with s = max |c_j| (cannot overflow), as the runtime does."""
-    s = max(abs(c[0]), abs(c[1]), abs(c[2]))
-    if s == 0.0:
-        return 0.0
-    return s * math.sqrt((c[0] / s) ** 2 + (c[1] / s) ** 2 + (c[2] / s) ** 2)
-
-
 def discrete_adaptation(est, rates, dt, rho):
-    """The discrete adaptation scheme (runtime section 4): theta_i <- theta_i + dt theta_i_dot
-    (explicit Euler, zero-order hold), then radially clipped onto the sphere of radius rho_i if
-    it left the ball. est, rates: 9 floats; returns a new list of 9."""
-    out = []
-    for i in range(3):
-        c = [est[3 * i + j] + dt * rates[3 * i + j] for j in range(3)]
-        n = scaled_norm(c)
-        if n > rho[i]:
-            c = [cj * (rho[i] / n) for cj in c]
-        out.extend(c)
-    return out
+    """The discrete adaptation scheme (runtime section 4): explicit Euler, then the radial clip,
+    computed by the runtime's numpy twin (the same operations as the C). Returns 9 floats."""
+    return euler_clip(est, rates, dt, rho).tolist()
 
 
 class AdaptiveTwin:
