@@ -128,6 +128,16 @@ def test_translational_error_dynamics_31_to_36(cfg, sym, cases):
             assert np.max(np.abs(r)) <= 1e-10
 
 
+def W_54_55(s, P):
+    """(54)-(55): W1 = k_v^2 phi(v~), W2 = -2 k_v u_t phi(v~) R^T S(q_bar)
+    - g_th1 g_q phi(v~) K_v Phi^T."""
+    ph_v = chain.phi_30(s["v_t"])
+    W1 = P["kv"] ** 2 * ph_v
+    W2 = (-2 * P["kv"] * s["u_t"] * (ph_v @ s["R"].T @ S(s["q_bar"]))
+          - P["gth1"] * P["gq"] * P["Kv"] * (ph_v @ s["Phi"].T))
+    return W1, W2
+
+
 def test_h_beta_split_45_52_55(cfg, sym, cases):
     """h_beta (45) from (42)-(43) equals h_beta1 (52, reconstructed) + W1 z(v~) + W2 q~ (53)-(55)."""
     inputs, s, args, par = sym
@@ -139,9 +149,7 @@ def test_h_beta_split_45_52_55(cfg, sym, cases):
              - P["Kv"] * (ph_v @ f_v2))                                                  # (42)
     g_mud = -P["Kv"] * ph_v                                                              # (43)
     h_beta = f_mud + g_mud @ (est["theta1"] + P["kth"] * chain.z_29(v_t))                # (45)
-    W1 = P["kv"] ** 2 * ph_v                                                             # (54)
-    W2 = (-2 * P["kv"] * s["u_t"] * (ph_v @ s["R"].T @ S(s["q_bar"]))
-          - P["gth1"] * P["gq"] * P["Kv"] * (ph_v @ Phi.T))                              # (55)
+    W1, W2 = W_54_55(s, P)
     h_beta2 = W1 @ chain.z_29(v_t) + W2 @ s["q_t"]                                       # (53)
     f = fn(sym, [h_beta - s["h_beta1"] - h_beta2, h_beta])
     worst = 0.0
@@ -169,9 +177,7 @@ def test_V1_dot_identity_57(cfg, sym, cases):
                                    [chain.STATE.flatten_sx(xdot), chain.ESTIMATES.flatten_sx(estdot),
                                     chain.REFERENCE.flatten_sx(refdot)])
     ph_v = chain.phi_30(v_t)
-    W1 = P["kv"] ** 2 * ph_v
-    W2 = (-2 * P["kv"] * s["u_t"] * (ph_v @ s["R"].T @ S(s["q_bar"]))
-          - P["gth1"] * P["gq"] * P["Kv"] * (ph_v @ Phi.T))
+    W1, W2 = W_54_55(s, P)
     rhs = (-P["kth_over_gth1"] * ca.dot(theta1_t, ph_v @ theta1_t)
            - P["kv"] * ca.dot(v_t, P["Gv"] @ chain.z_29(v_t))
            + P["gq"] * ca.dot(q_t, x["omega"] - s["Omega_d"])
