@@ -77,18 +77,25 @@ def test_toml_writer_round_trips(tmp_path):
     np.testing.assert_array_equal(back.plant["disturbance_force"], cfg.plant["disturbance_force"])
 
 
+# the gains the lead first committed in configs/default.toml ("sane, not tuned"): a fixed start
+LEAD_START = {"kp": 2.0, "kv": 2.0, "k_theta": 0.5, "gamma_v": 1.0, "kq_xy": 8.0, "kq_z": 4.0,
+              "kw_xy": 0.25, "kw_z": 0.3, "gamma_q": 1.0, "gamma_theta1": 1.0,
+              "gamma_theta2": 0.5, "gamma_theta3": 0.005}
+
+
 def test_tuner_small_budget_finds_a_feasible_improvement():
-    """From the default gains (which violate the tuner's damping limit: its slowest mode is
-    lightly damped), a small search in practical mode ends feasible and faster, and its result
+    """From the lead's first gains (which violate the tuner's damping limit: a lightly damped
+    attitude mode), a small search in practical mode ends feasible and faster, and its result
     re-evaluated from scratch satisfies what the tuner claims."""
     cfg = config_mod.load(DEFAULT_CONFIG)
     lim = T.Limits.default_for(cfg)
-    start = T.evaluate(cfg, T.gains_of(cfg), "practical", lim)
-    best, hist, n = T.tune(cfg, "practical", lim, samples=40, budget=160, starts=1,
-                           es_budget=60, seed=3)
+    start = T.evaluate(cfg, LEAD_START, "practical", lim)
+    assert not start.feasible and "damping" in start.failing
+    best, hist, n = T.tune(cfg, "practical", lim, start=LEAD_START, samples=40, budget=160,
+                           starts=1, es_budget=60, seed=3)
     assert n <= 160 + 6 * len(T.FREE)   # the relax pass adds at most 6 per gain
     assert best.feasible
-    assert not start.feasible or best.sigma > start.sigma
+    assert best.sigma > start.sigma
     c = T.config_with(cfg, best.gains)
     rows, _ = G.evaluate(c, max_thrust=lim.max_thrust, extremes=False)
     assert all(r.passed for r in rows if r.kind != "info" and r.key not in ("62", "63"))

@@ -41,7 +41,7 @@ from . import linearize as L
 
 FREE = ["kp", "kv", "k_theta", "gamma_v", "kq_xy", "kq_z", "kw_xy", "kw_z", "gamma_q",
         "gamma_theta1", "gamma_theta2", "gamma_theta3"]
-LOG_LO, LOG_HI = math.log(1e-4), math.log(1e4)   # search box for every free gain
+LOG_LO, LOG_HI = math.log(1e-4), math.log(1e4)   # default search box for every free gain
 # a move is accepted only if it raises sigma by this fraction: walking along flat directions
 # for negligible gains drives the gains that hardly matter to the edges of the box
 MIN_GAIN = 1e-3
@@ -230,41 +230,24 @@ def better(a, b):
     return a.sigma > b.sigma * (1 + MIN_GAIN)
 
 
-def sample_starts(cfg, center, mode, limits, samples, spread, rng, log=None):
-    """Global phase: `samples` log-uniform draws within a factor exp(spread) of `center`; the
-    condition-feasible ones are ranked by sigma and the best few simulated. Returns the best
-    candidate found (or None) and the number of evaluations."""
-    cands = []
-    for _ in range(samples):
-        g = {k: float(np.exp(np.clip(math.log(center[k]) + rng.uniform(-spread, spread),
-                                     LOG_LO, LOG_HI))) for k in FREE}
-        cands.append(evaluate(cfg, g, mode, limits, simulate=False))
-    ok = sorted((c for c in cands if c.cond_violation == 0), key=lambda c: -c.sigma)
-    best = None
-    for c in ok[:8]:
-        simulate_limits(cfg, c, limits)
-        if better(c, best):
-            best = c
-    if best is None and cands:
-        best = min(cands, key=lambda c: c.cond_violation)
-    if log and best is not None:
-        log(f"sampling: {len(ok)} of {samples} satisfy the conditions; best sigma "
-            f"{best.sigma:.4g}, violations {best.cond_violation:.3g}/{best.sim_violation:.3g}")
-    return best, samples + min(len(ok), 8)
+def _box(box, k):
+    lo, hi = box.get(k, (None, None))
+    return (math.log(lo) if lo else LOG_LO), (math.log(hi) if hi else LOG_HI)
 
 
-def compass(cfg, best, mode, limits, budget, step, min_step, log=None):
+def compass(cfg, best, mode, limits, budget, step, min_step, log=None, free=FREE, box=None):
     """Local phase: compass search, best improvement over the 2 x len(FREE) moves of size h
     in log space, h halved when none improves."""
     history, evals, h = [best], 0, step
     while h >= min_step and evals < budget:
         step_best, move = None, ""
-        for k in FREE:
+        for k in free:
             for sgn in (+1, -1):
                 if evals >= budget:
                     break
                 x = math.log(best.gains[k]) + sgn * h
-                if not LOG_LO <= x <= LOG_HI:
+                lo, hi = _box(box or {}, k)
+                if not lo <= x <= hi:
                     continue
                 trial = dict(best.gains, **{k: math.exp(x)})
                 ref = step_best if step_best is not None else best
@@ -284,16 +267,17 @@ def compass(cfg, best, mode, limits, budget, step, min_step, log=None):
     return best, history, evals
 
 
-def evolve(cfg, best, mode, limits, budget, sigma0, rng, log=None):
+def evolve(cfg, best, mode, limits, budget, sigma0, rng, log=None, free=FREE, box=None):
     """Local phase 1: a (1+1) evolution strategy in log space (Gaussian steps of all gains at
     once, which follows the couplings that single-gain moves miss), step size adapted by the
     1/5 success rule."""
     s, evals, history = sigma0, 0, []
     while evals < budget and s > 1e-3:
-        x = np.array([math.log(best.gains[k]) for k in FREE])
-        y = np.clip(x + s * rng.normal(size=len(FREE)), LOG_LO, LOG_HI)
-        cand = evaluate(cfg, {k: float(math.exp(v)) for k, v in zip(FREE, y)}, mode, limits,
-                        best=best)
+        x = np.array([math.log(best.gains[k]) for k in free])
+        lo, hi = np.array([_box(box or {}, k) for k in free]).T
+        y = np.clip(x + s * rng.normal(size=len(free)), lo, hi)
+        cand = evaluate(cfg, dict(best.gains, **{k: float(math.exp(v)) for k, v in zip(free, y)}),
+                        mode, limits, best=best)
         evals += 1
         if better(cand, best):
             best = cand
@@ -308,11 +292,15 @@ def evolve(cfg, best, mode, limits, budget, sigma0, rng, log=None):
 
 
 def tune(cfg, mode="theorem", limits=None, start=None, samples=300, spread=2.0, budget=2000,
-         starts=3, es_budget=250, step=0.25, min_step=0.01, seed=0, log=None):
+         starts=3, es_budget=250, step=0.25, min_step=0.01, seed=0, log=None, fixed=(),
+         box=None):
     """Search from `start` (default: the config's gains): log-uniform sampling around it; from
     each of the `starts` best samples (and the start itself) an evolution strategy; a compass
-    search polishes the best. Deterministic for a seed. Returns (best Candidate, history of
-    accepted candidates, evaluations)."""
+    search polishes the best; a relax pass (at most 6 evaluations per gain) moves gains back
+    toward the start where that costs under 0.5 % of sigma. Gains named in `fixed` keep their
+    start values; `box` maps gain names to (lo, hi) bounds (None: the default box 1e-4..1e4).
+    Deterministic for a seed. Returns (best Candidate, history of accepted
+    candidates, evaluations)."""
     if mode not in ("theorem", "practical"):
         raise ValueError(f"unknown tuning mode {mode!r} (theorem or practical)")
     limits = limits or Limits.default_for(cfg)
@@ -320,6 +308,18 @@ def tune(cfg, mode="theorem", limits=None, start=None, samples=300, spread=2.0, 
     for k in FREE:
         if not g[k] > 0:
             raise ValueError(f"start gain {k} = {g[k]} must be > 0 for a log-space search")
+    unknown = sorted(set(fixed) - set(FREE))
+    if unknown:
+        raise ValueError(f"cannot fix unknown gains {unknown} (free gains: {', '.join(FREE)})")
+    free = [k for k in FREE if k not in fixed]
+    box = dict(box or {})
+    unknown = sorted(set(box) - set(FREE))
+    if unknown:
+        raise ValueError(f"cannot bound unknown gains {unknown} (free gains: {', '.join(FREE)})")
+    for k in free:
+        lo, hi = _box(box, k)
+        if not lo <= math.log(g[k]) <= hi:
+            raise ValueError(f"start gain {k} = {g[k]} is outside its box {box.get(k)}")
     rng = np.random.default_rng(seed)
     first = evaluate(cfg, g, mode, limits)
     evals = 1
@@ -327,8 +327,8 @@ def tune(cfg, mode="theorem", limits=None, start=None, samples=300, spread=2.0, 
     if samples:
         cands = []
         for _ in range(samples):
-            gs = {k: float(np.exp(np.clip(math.log(g[k]) + rng.uniform(-spread, spread),
-                                          LOG_LO, LOG_HI))) for k in FREE}
+            gs = dict(g, **{k: float(np.exp(np.clip(math.log(g[k]) + rng.uniform(-spread, spread),
+                                                    *_box(box, k)))) for k in free})
             cands.append(evaluate(cfg, gs, mode, limits, simulate=False))
         evals += samples
         ok = sorted((c for c in cands if c.cond_violation == 0), key=lambda c: -c.sigma)
@@ -348,24 +348,26 @@ def tune(cfg, mode="theorem", limits=None, start=None, samples=300, spread=2.0, 
             log(f"sampling: {len(ok)} of {samples} satisfy the conditions")
     best, history = None, []
     for c in pool:
-        b, h, n = evolve(cfg, c, mode, limits, min(es_budget, budget - evals), 0.3, rng, log)
+        b, h, n = evolve(cfg, c, mode, limits, min(es_budget, budget - evals), 0.3, rng, log,
+                         free, box)
         evals += n
         history += h
         if better(b, best):
             best = b
-    best, h, n = compass(cfg, best, mode, limits, budget - evals, step, min_step, log)
+    best, h, n = compass(cfg, best, mode, limits, budget - evals, step, min_step, log, free,
+                         box)
     evals += n
-    best, n = relax(cfg, best, g, mode, limits, log=log)
+    best, n = relax(cfg, best, g, mode, limits, log=log, free=free)
     return best, history + h, evals + n
 
 
-def relax(cfg, best, start, mode, limits, keep=0.995, tries=6, log=None):
+def relax(cfg, best, start, mode, limits, keep=0.995, tries=6, log=None, free=FREE):
     """Final pass: move each gain back toward its start value (bisection in log space) as far
     as the result stays feasible with sigma >= keep x the current sigma. Gains the slowest mode
     hardly depends on then stay where the user had them instead of drifting to the edge of the
     box. Returns (candidate, evaluations)."""
     evals = 0
-    for k in FREE:
+    for k in free:
         lo, hi = 0.0, 1.0   # fraction of the way back to start[k]
         x0, xs = math.log(best.gains[k]), math.log(start[k])
         if abs(x0 - xs) < 1e-9:
