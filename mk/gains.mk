@@ -8,9 +8,11 @@
 #                      JSON reports in build/gains-*.json
 #   make gains-tune    rerun the gain search for both modes (a few minutes) into build/tuned-*.toml
 #
-# `make test` covers this area through tests/test_gains_*.py (pytest).
+# `make test` covers this area through tests/test_gains_*.py (pytest) and runs `make gains`
+# (about 2 s): theorem.toml must keep satisfying every condition.
 
 .PHONY: gains gains-tune
+TEST_STEPS += gains
 
 gains: $(STAMP)
 	@mkdir -p build
@@ -19,5 +21,5 @@ gains: $(STAMP)
 
 gains-tune: $(STAMP)
 	@mkdir -p build
-	$(VTOLGEN) gains --config configs/default.toml --tune theorem --seeds 6 --write build/tuned-theorem.toml
-	$(VTOLGEN) gains --config configs/default.toml --tune practical --seeds 6 --write build/tuned-practical.toml
+	$(VTOLGEN) gains --config configs/default.toml --tune theorem --seeds 5 --write build/tuned-theorem.toml
+	$(VTOLGEN) gains --config configs/default.toml --tune practical --seeds 3 --write build/tuned-practical.toml

@@ -3,7 +3,8 @@ much, and how fast does the closed loop converge (issue 6).
 
   vtolgen gains [--config FILE] [--json FILE] [--max-thrust N] [--strict]
                 [--check-linearization] [--simulate SECONDS]
-                [--tune theorem|practical [--seeds K] [--max-torque X,Y,Z] [--write FILE]]
+                [--tune theorem|practical [--seeds K] [--max-torque X,Y,Z] [--max-rate R]
+                 [--fixed NAMES] [--write FILE]]
 
 Prints the table of conditions (verify/gains.py: value, relation, bound, margin, relative
 margin, pass/fail, kind), the eps_q the tool chose, and the hover linearization
@@ -45,6 +46,12 @@ def add_arguments(p):
     p.add_argument("--tune", choices=("theorem", "practical"),
                    help="search gains (verify/tuning.py) and print the result")
     p.add_argument("--seeds", type=int, default=2, help="independent searches for --tune (2)")
+    p.add_argument("--fixed", metavar="NAMES",
+                   help="with --tune: comma-separated gains to keep at the config's values "
+                        "(of kp, kv, k_theta, gamma_v, kq_xy, kq_z, kw_xy, kw_z, gamma_q, "
+                        "gamma_theta1, gamma_theta2, gamma_theta3)")
+    p.add_argument("--max-rate", type=float, metavar="R",
+                   help="with --tune: fastest closed-loop mode allowed, 1/s (default 25)")
     p.add_argument("--write", metavar="FILE", help="with --tune: write the tuned config to FILE")
 
 
@@ -182,6 +189,11 @@ def run_tune(cfg, args, out):
     lim = Limits.default_for(cfg)
     if args.max_thrust is not None:
         lim.max_thrust = args.max_thrust
+    if args.max_rate is not None:
+        if not args.max_rate > 0:
+            raise SystemExit(f"--max-rate: expected a positive number, got {args.max_rate}")
+        lim.max_rate = args.max_rate
+    fixed = tuple(x.strip() for x in args.fixed.split(",") if x.strip()) if args.fixed else ()
     if args.max_torque:
         try:
             lim.max_torque = tuple(float(x) for x in args.max_torque.split(","))
@@ -194,7 +206,10 @@ def run_tune(cfg, args, out):
               f"damping >= {lim.min_damping:g}, condition margins >= {lim.margin:g}\n")
     best = None
     for seed in range(args.seeds):
-        b, _, n = tune(cfg, args.tune, lim, seed=seed)
+        try:
+            b, _, n = tune(cfg, args.tune, lim, seed=seed, fixed=fixed)
+        except ValueError as e:
+            raise SystemExit(f"vtolgen gains --tune: {e}") from None
         out.write(f"  seed {seed}: {n} evaluations, slowest time constant "
                   f"{1 / b.sigma:.4g} s, {'feasible' if b.feasible else 'NOT feasible: ' + str(b.failing)}\n")
         if best is None or (b.feasible and (not best.feasible or b.sigma > best.sigma)):
@@ -224,7 +239,8 @@ def run(args):
         out.write("\nthe tuned config:\n")
     rows, choice = G.evaluate(cfg, max_thrust=args.max_thrust)
     ok = G.verdict(rows)
-    out.write(f"vtolgen gains: {args.config}\n\nTheorem 1's sufficient conditions (Section V):\n")
+    label = f"{args.config}, gains tuned ({args.tune})" if args.tune else args.config
+    out.write(f"vtolgen gains: {label}\n\nTheorem 1's sufficient conditions (Section V):\n")
     print_table(rows, choice, out)
     bad = G.failing(rows)
     out.write(f"  verdict: {'all hold' if ok else 'FAILING: ' + ', '.join(bad)}\n")
