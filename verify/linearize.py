@@ -29,8 +29,8 @@ does not depend on these estimates), not by a tolerance on eigenvalues; the othe
 are those of A on the complement of that null space.
 
 Weakly identifiable estimate modes. Under a disturbance the hover attitude tilts, and the yaw
-row of that torque block gets entries of the size of the tilt (~1e-4 relative for the default
-vehicle): one more estimate combination acts, but only through a yaw torque of that size, and
+row of that torque block gets small entries (smallest singular value 3e-4 to 1e-3 of the
+largest for the committed configs): one more estimate combination acts, but only through a yaw torque of that size, and
 its mode decays at a rate of order (that ratio)^2 (time constants of 1e5-1e7 s), leaving
 tracking errors below a percent of the estimate error meanwhile. One such mode per singular
 value of the block below WEAK_RTOL of the largest (and above the rank threshold) is
