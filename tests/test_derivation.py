@@ -56,32 +56,34 @@ def test_omega_d_dot_matches_finite_differences_of_a_trajectory(cfg, sym):
     om_d = ca.Function("om_d", [y, t], [ca.substitute(sub(s["Omega_d"]), par_flat, par)])
     split = ca.Function("split", [y, t], [ca.substitute(sub(s["f_Od"] + s["g_Od"] @ theta_a),
                                                          par_flat, par)])
-    h = 1e-3
+    h = 5e-4
     ts = np.arange(0.0, 3.0 + 1e-12, h)
     integ = ca.integrator("I", "cvodes", ode, 0.0, ts, {"abstol": 1e-13, "reltol": 1e-13,
                                                          "max_num_steps": 200000})
     rng = np.random.default_rng(3)
     q0 = rng.normal(size=4)
     q0 /= np.linalg.norm(q0)
-    y0 = np.concatenate([[0.5, -0.3, -0.2], [0.2, 0.1, -0.4], q0, [0.3, -0.2, 0.1]])
-    Y = np.asarray(integ(x0=y0)["xf"])
-    Y = np.concatenate([y0[:, None], Y], axis=1) if Y.shape[1] == len(ts) - 1 else Y
     # With n = 1, eta1 (25) is C^1: Omega_d is only C^1 in time where theta1_hat crosses the
     # sphere ||theta1_hat|| = delta_a + k_theta, and a central difference needs smoothness
-    # across its stencil. Stencils that straddle the sphere are left out (and counted); both
-    # sides of it are compared.
-    d1_sq = (cfg.values["delta_a"] + cfg.values["k_theta"]) ** 2
-    side = np.sign(np.sum(Y[10:13] ** 2, axis=0) - d1_sq)
+    # across its stencil. Stencils that straddle the sphere are left out; both sides of it are
+    # compared: one run starts inside the ball, one in the shell where the projection acts.
+    d1 = cfg.values["delta_a"] + cfg.values["k_theta"]
+    direction = np.array([0.6, -0.48, 0.64]) / np.linalg.norm([0.6, -0.48, 0.64])
     worst, compared = 0.0, {1.0: 0, -1.0: 0}
-    for k in range(50, len(ts) - 3, 7):
-        if len(set(side[k - 3:k + 4])) > 1:
-            continue
-        compared[side[k]] += 1
-        # 6th-order central difference: (f(+3)-9f(+2)+45f(+1)-45f(-1)+9f(-2)-f(-3)) / 60h
-        fd = sum(c * np.asarray(om_d(Y[:, k + j], ts[k + j]))
-                 for j, c in ((3, 1), (2, -9), (1, 45), (-1, -45), (-2, 9), (-3, -1))) / (60 * h)
-        ad = np.asarray(split(Y[:, k], ts[k]))
-        worst = max(worst, np.max(np.abs(fd - ad)) / np.max(np.abs(ad)))
+    for theta1_0 in (0.2 * direction, (d1 + 0.6 * cfg.values["eps_alpha"]) * direction):
+        y0 = np.concatenate([[0.5, -0.3, -0.2], [0.2, 0.1, -0.4], q0, theta1_0])
+        Y = np.asarray(integ(x0=y0)["xf"])
+        Y = np.concatenate([y0[:, None], Y], axis=1) if Y.shape[1] == len(ts) - 1 else Y
+        side = np.sign(np.sum(Y[10:13] ** 2, axis=0) - d1 * d1)
+        for k in [*range(3, 400), *range(400, len(ts) - 3, 14)]:  # dense while in the shell
+            if len(set(side[k - 3:k + 4])) > 1:
+                continue
+            compared[side[k]] += 1
+            # 6th-order central difference: (f(+3)-9f(+2)+45f(+1)-45f(-1)+9f(-2)-f(-3)) / 60h
+            fd = sum(c * np.asarray(om_d(Y[:, k + j], ts[k + j]))
+                     for j, c in ((3, 1), (2, -9), (1, 45), (-1, -45), (-2, 9), (-3, -1))) / (60 * h)
+            ad = np.asarray(split(Y[:, k], ts[k]))
+            worst = max(worst, np.max(np.abs(fd - ad)) / np.max(np.abs(ad)))
     print("Omega_d' AD vs finite differences: worst relative error", worst, compared)
     assert compared[1.0] >= 20 and compared[-1.0] >= 20, compared
     assert worst <= 1e-6

@@ -2,6 +2,7 @@
 import io
 import json
 import math
+import re
 import subprocess
 import sys
 import types
@@ -94,6 +95,6 @@ def test_singular_extraction_is_reported_not_nan(cfg):
 
 def test_bad_config_is_named(tmp_path):
     bad = tmp_path / "bad.toml"
-    bad.write_text(DEFAULT_CONFIG.read_text().replace("kv = 2.0", "kv = \"fast\""))
+    bad.write_text(re.sub(r"^kv = .*$", "kv = \"fast\"", DEFAULT_CONFIG.read_text(), count=1, flags=re.M))
     rc, out, err = run_eval(["{}"], "c", config=str(bad))
     assert rc == 2 and "gains.kv" in err

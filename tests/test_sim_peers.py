@@ -88,14 +88,25 @@ def test_lee_tracks_without_disturbance_and_offsets_by_F_over_kx_with_it(cfg):
     assert np.max(np.abs(res.p_err[-1] - offset)) > 0.01
 
 
-def test_pid_matches_the_adaptive_translational_polynomial(cfg):
+@pytest.mark.parametrize("config_name", ["default.toml", "theorem.toml"])
+def test_pid_matches_the_adaptive_translational_polynomial(config_name):
+    from vtolgen import CONFIGS
+    from vtolgen.derive.config import load
+    cfg = load(CONFIGS / config_name)
     target = common.adaptive_translation_poly(cfg)
     pid = CascadedPID.from_config(cfg)
-    assert pid.matched_exactly
+    # a P-PI cascade has that cubic s^3 + c2 s^2 + c1 s + c0 iff c1 >= 2 sqrt(c2 c0)
+    fits = [target[i][2] >= 2 * math.sqrt(target[i][1] * target[i][3]) for i in range(3)]
+    assert pid.matched_exactly == all(fits)
     for i in range(3):
         A = np.array([[0, 1, 0], [-pid.K_pv[i] * pid.K_pp[i], -pid.K_pv[i], 1],
                       [-pid.K_iv[i] * pid.K_pp[i], -pid.K_iv[i], 0]])
-        assert np.allclose(np.poly(A), target[i], rtol=1e-12)
+        poly = np.poly(A)
+        if fits[i]:
+            assert np.allclose(poly, target[i], rtol=1e-12)
+        else:  # the nearest cascade: c2 and c0 exact, c1 at its smallest reachable value
+            assert np.allclose(poly[[0, 1, 3]], np.asarray(target[i])[[0, 1, 3]], rtol=1e-12)
+            assert math.isclose(poly[2], 2 * math.sqrt(target[i][1] * target[i][3]), rel_tol=1e-12)
     # attitude core: J phi'' = K_pr (-K_att phi - phi')
     att = common.adaptive_attitude_poly(cfg)
     J = common.inertia_diag(cfg)

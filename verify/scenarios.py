@@ -22,15 +22,10 @@ unless said otherwise; the estimates start at zero.
                         from the m l >> 1 the design assumes); wind + torque. `coupling_sweep`
                         repeats it over m l to show where the neglected term starts to matter.
 
-Gain sets (`GAIN_SETS`): "config" runs the config as given. "theorem" overrides the gains with a
-set that satisfies the sufficient conditions (62)-(63) of Theorem 1 (checked by
-verify/gains.py: an eps_q interval exists) and (59), whose linearized closed loop at hover
-(verify/linearize.py) has its slowest decaying mode at about -0.34 1/s. It was found by a
-random search over the nine gains maximizing that decay rate subject to (59) and a fastest mode
-below 150 1/s, then rounded: it is a scenario-level choice for the simulation, not a tuning
-result (that is `vtolgen gains`, issue 6). Why it is needed: the default config's slowest mode
-is -0.016 1/s (time constant 62 s, living in the horizontal position and theta2_hat), so with
-it p~ -> 0 holds but takes minutes; the comparison shows both.
+Gain sets (`GAIN_SETS`): "config" runs the config as given. "theorem" replaces its [gains] by
+those of configs/theorem.toml, which satisfy every sufficient condition of Theorem 1, (59) and
+(62)-(63) (verify/gains.py; tuned by `vtolgen gains --tune theorem`, docs/gains.md). The default
+config violates (62)-(63) (it is tuned for practical response): the comparison shows both.
 
 Theorem 1 verdicts (`theorem1_verdicts`): p~ -> 0 (final ||p~|| below 1 cm and a time after
 which it stays below 1 cm), ||theta_i_hat|| < delta_i + eps_alpha at every sample,
@@ -50,11 +45,16 @@ from . import trajectories as tr
 THETA1_TOL = 0.02          # theta1_hat -> theta_a: final error below 2 % of ||theta_a||
 P_TOL = 0.01               # p~ -> 0: "reached" means below 1 cm to the end of the run
 
-THEOREM_GAINS = {
-    "k1": 1.3, "kv": 1.0, "k_theta": 0.7, "gamma_q": 5.0, "gamma_theta1": 0.45,
-    "gamma_theta2": 0.11, "gamma_theta3": 0.95,
-    "K_q": np.diag([48.0, 48.0, 24.0]), "K_w": np.diag([0.15, 0.15, 0.18]),
-}
+def _theorem_gains():
+    """The [gains] of configs/theorem.toml: every sufficient condition of Theorem 1 holds
+    (`vtolgen gains --config configs/theorem.toml --strict`, issue 6)."""
+    from vtolgen import CONFIGS
+    from vtolgen.derive.config import SCHEMA, load
+    values = load(CONFIGS / "theorem.toml").values
+    return {k: values[k] for k in SCHEMA["gains"]}
+
+
+THEOREM_GAINS = _theorem_gains()
 GAIN_SETS = {"config": {}, "theorem": THEOREM_GAINS}
 
 
