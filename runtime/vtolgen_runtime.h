@@ -127,7 +127,10 @@
  *   build (this library, generated/, and the code that includes this header) defines
  *   VTOLGEN_FLOAT. The float build performs no double-precision operation (checked with
  *   nm -u on arm-none-eabi-gcc objects for Cortex-M4F). Measured float-vs-double error of
- *   the generated chain: <= 3e-6 norm-wise relative per output (tests/test_generated_c.py).
+ *   the generated chain with configs/default.toml: <= 1e-5 norm-wise relative per output over
+ *   1200 random states (tests/test_generated_c.py); most outputs stay below 3e-6, the worst
+ *   are the estimate rates (theta1_dot 9.7e-6) at states in the projection shell, where tau
+ *   and alpha of (22) nearly cancel. docs/performance.md has the figures of the bench states.
  */
 #ifndef VTOLGEN_RUNTIME_H
 #define VTOLGEN_RUNTIME_H
