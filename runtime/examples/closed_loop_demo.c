@@ -4,7 +4,8 @@
  * fixed rate with zero-order hold, tracking a circle from an initial offset.
  *
  * It prints the position error once a second and exits with status 1 unless the error has
- * shrunk (final < initial / 20 and decreasing over the run), so `make test` can run it.
+ * shrunk (final < initial / 20 and decreasing over the run down to a 1 mm floor), so
+ * `make test` can run it.
  * Usage: closed_loop_demo [seconds]   (default 20)
  *
  * This is also the integration example: see how the parameters, state and setpoint are
@@ -18,6 +19,10 @@
 #define CTRL_HZ 500         /* controller rate */
 #define SUBSTEPS 4          /* plant RK4 steps per control period */
 #define R VTG_R
+/* Below 1 mm the sampled error is at the floor of this loop (500 Hz zero-order hold on a
+ * moving reference: it wiggles by ~0.05 mm around 0.1 mm); a rise there is not a failure to
+ * converge, a rise above it is. */
+#define ERR_FLOOR R(1e-3)
 
 /* The plant's truth (the controller does not know F_d or eps_M). */
 typedef struct {
@@ -128,10 +133,7 @@ static void reference_circle(vtg_real t, vtolgen_reference *ref)
   ref->r_d4[0] = rad * w2 * w2 * c; ref->r_d4[1] = rad * w2 * w2 * s; ref->r_d4[2] = R(0.0);
 }
 
-/* The parameters of configs/default.toml, as a flight stack would fill them, except gamma_q:
- * with default.toml's gamma_q = 1 the term (2 u_t / gamma_q) S(q_bar) R Gamma_v v~ of (56)
- * holds a steady attitude error of ~0.07 while v~ is large and the position error decays
- * slowly (2.06 m -> 1.33 m in 12 s on this run); gamma_q = 8 gives 2.06 m -> 0.036 m in 20 s. */
+/* The parameters of configs/default.toml, as a flight stack would fill them. */
 static void demo_params(vtolgen_rt_params *p)
 {
   vtolgen_config *c = &p->cfg;
@@ -139,16 +141,16 @@ static void demo_params(vtolgen_rt_params *p)
   c->mass = R(1.0);
   c->gravity = R(9.81);
   c->inertia[0][0] = R(0.010); c->inertia[1][1] = R(0.010); c->inertia[2][2] = R(0.018);
-  c->k1 = R(2.0);
-  c->kv = R(2.0);
-  c->k_theta = R(0.5);
-  c->Gamma_v[0][0] = c->Gamma_v[1][1] = c->Gamma_v[2][2] = R(1.0);
-  c->K_q[0][0] = R(8.0); c->K_q[1][1] = R(8.0); c->K_q[2][2] = R(4.0);
-  c->K_w[0][0] = R(0.25); c->K_w[1][1] = R(0.25); c->K_w[2][2] = R(0.3);
-  c->gamma_q = R(8.0);
-  c->gamma_theta1 = R(1.0);
-  c->gamma_theta2 = R(0.5);
-  c->gamma_theta3 = R(0.005);
+  c->k1 = R(0.072);
+  c->kv = R(1.75);
+  c->k_theta = R(0.96);
+  c->Gamma_v[0][0] = c->Gamma_v[1][1] = c->Gamma_v[2][2] = R(0.036);
+  c->K_q[0][0] = R(33.9); c->K_q[1][1] = R(33.9); c->K_q[2][2] = R(2.58);
+  c->K_w[0][0] = R(0.0465); c->K_w[1][1] = R(0.0465); c->K_w[2][2] = R(0.112);
+  c->gamma_q = R(0.838);
+  c->gamma_theta1 = R(0.221);
+  c->gamma_theta2 = R(0.595);
+  c->gamma_theta3 = R(0.0963);
   c->delta_a = R(2.0);
   c->delta_b = R(0.2);
   c->eps_alpha = R(0.3);
@@ -211,7 +213,7 @@ int main(int argc, char **argv)
       printf("  %6.1f   %11.5f   %10.4f   %10.5f\n", (double)t, (double)err, (double)out.thrust,
              (double)VTG_SQRT(th[0] * th[0] + th[1] * th[1] + th[2] * th[2]));
       if (first < R(0.0)) first = err;
-      else if (err > prev) ++rises;
+      else if (err > prev && err > ERR_FLOOR) ++rises;
       prev = last = err;
       ++samples;
     }
