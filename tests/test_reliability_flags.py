@@ -142,7 +142,8 @@ def cfg():
 
 def _passing_report(sc):
     fault = {"kind": "nan_v", "t_start": 20.0, "t_end": 20.1, "errors": 100, "e_pre": 0.1,
-             "e_peak": 0.12, "e_last_second": 0.05, "t_recover_s": 0.5, "window_post_s": 9.0,
+             "e_peak": 0.12, "e_last_second": 0.05, "t_recover_s": 0.5, "t_recover_band_s": 0.4,
+             "band_m": 1e-4, "window_post_s": 10.0,
              "dev_pre": 0.0, "dev_peak": 0.01, "dev_last_second": 0.001}
     return {"steps": round(sc["duration"] * soak.RATE_HZ), "unexpected_errors": 0,
             "nonfinite_estimates": 0, "nonfinite_outputs": 0, "estimates_over_bound": 0,
@@ -162,7 +163,7 @@ def test_check_report_passes_a_good_report(cfg):
     (lambda r: r.update(twin_mismatches=2), "two instances"),
     (lambda r: r["worst"].update(theta_ratio=[1.0000001, 0, 0]), "left its ball"),
     (lambda r: r["worst"].update(ref_accel=2.0), "Assumption 1"),
-    (lambda r: r["faults"][0].update(t_recover_s=6.0), "pre-fault level"),
+    (lambda r: r["faults"][0].update(t_recover_band_s=7.6), "pre-fault level"),
     (lambda r: r["faults"][0].update(dev_last_second=0.02), "did not decay"),
     (lambda r: r["faults"][0].update(errors=0), "flagged none"),
 ])

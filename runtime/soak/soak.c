@@ -127,6 +127,8 @@ typedef struct {
   double e_last;         /* max over the last second of [t_end, t_end + window_post) */
   double t_last_above;   /* last time in [t_end, t_end + window_post) with e >= e_pre */
   int above_seen;
+  double t_last_above_band; /* the same with e >= e_pre + band */
+  int above_band_seen;
   double dev_pre;        /* max ||p - p_shadow|| over [t0 - window_pre, t0) */
   double dev_peak;       /* max ||p - p_shadow|| over [t0, t_end + window_post) */
   double dev_last;       /* max ||p - p_shadow|| over the last second of the window */
@@ -326,6 +328,10 @@ static int run_closed_loop(const soak_scenario *sc, const options *opt)
           r->t_last_above = t;
           r->above_seen = 1;
         }
+        if (e >= r->e_pre + sc->band) {
+          r->t_last_above_band = t;
+          r->above_band_seen = 1;
+        }
         if (t >= r->t_end + sc->window_post - 1.0 && e > r->e_last) r->e_last = e;
       }
       if (t < ft->t0 || t >= r->t_end) continue;
@@ -516,12 +522,15 @@ static int run_closed_loop(const soak_scenario *sc, const options *opt)
     for (f = 0; f < sc->n_faults; ++f) {
       const fault_rec *r = &rec[f];
       double t_rec = r->above_seen ? r->t_last_above + h - r->t_end : 0.0;
+      double t_rec_band = r->above_band_seen ? r->t_last_above_band + h - r->t_end : 0.0;
       printf("    {\"kind\": \"%s\", \"t_start\": %.3f, \"t_end\": %.3f, \"errors\": %lu, "
              "\"e_pre\": %.6e, \"e_peak\": %.6e, \"e_last_second\": %.6e, "
-             "\"t_recover_s\": %.4f, \"window_post_s\": %.3f, \"dev_pre\": %.6e, "
+             "\"t_recover_s\": %.4f, \"t_recover_band_s\": %.4f, \"band_m\": %.3e, "
+             "\"window_post_s\": %.3f, \"dev_pre\": %.6e, "
              "\"dev_peak\": %.6e, \"dev_last_second\": %.6e}%s\n",
              soak_fault_name(sc->faults[f].kind), sc->faults[f].t0, r->t_end, r->errors,
-             r->e_pre, r->e_peak, r->e_last, t_rec, sc->window_post, r->dev_pre, r->dev_peak,
+             r->e_pre, r->e_peak, r->e_last, t_rec, t_rec_band, sc->band, sc->window_post,
+             r->dev_pre, r->dev_peak,
              r->dev_last,
              f + 1 < sc->n_faults ? "," : "");
     }

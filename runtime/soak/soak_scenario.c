@@ -185,16 +185,17 @@ int soak_scenario_read(FILE *f, soak_scenario *sc)
       sc->lever_arm = tmp[1];
       sc->coupling = tmp[2] != 0.0;
     } else if (strcmp(w, "run") == 0) {
-      if (!read_numbers(&lx, w, tmp, 5)) return 0;
+      if (!read_numbers(&lx, w, tmp, 6)) return 0;
       sc->duration = tmp[0];
       sc->rate = tmp[1];
       sc->substeps = (int)tmp[2];
       sc->window_pre = tmp[3];
       sc->window_post = tmp[4];
-      if (!(sc->duration > 0.0) || !(sc->rate > 0.0) || sc->substeps < 1 || sc->substeps > 100
+      sc->band = tmp[5];
+      if (!(sc->band >= 0.0) || !(sc->duration > 0.0) || !(sc->rate > 0.0) || sc->substeps < 1 || sc->substeps > 100
           || !(sc->window_pre > 0.0) || !(sc->window_post > 0.0)) {
         fprintf(stderr, "soak scenario line %d: 'run' needs duration > 0, rate > 0, "
-                        "1 <= substeps <= 100, windows > 0\n", lx.line);
+                        "1 <= substeps <= 100, windows > 0, band >= 0\n", lx.line);
         return 0;
       }
       seen_run = 1;

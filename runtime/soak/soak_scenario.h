@@ -13,7 +13,8 @@
  * File format (whitespace separated; '#' starts a comment line):
  *   params <VTOLGEN_RT_PARAMS_SIZE numbers>          the vtolgen_rt_params, flat
  *   plant <eps_M> <lever_arm> <coupling 0|1>
- *   run <duration s> <rate Hz> <substeps> <window_pre s> <window_post s>
+ *   run <duration s> <rate Hz> <substeps> <window_pre s> <window_post s> <band m>
+ *       (band: the tolerance above the pre-fault level of the second recovery time)
  *   start <p 3> <v 3> <q 4> <omega 3>                 the initial true state
  *   estimates0 <theta1 3> <theta2 3> <theta3 3>       optional warm start (set_estimates)
  *   waypoint0 <x y z>
@@ -62,7 +63,7 @@ typedef struct {
   int coupling;
   double duration, rate;
   int substeps;
-  double window_pre, window_post;
+  double window_pre, window_post, band;
   double start[13];
   int has_estimates0;
   double estimates0[9];
