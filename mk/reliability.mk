@@ -70,15 +70,18 @@ fuzz: $(REL_BUILD)/fuzz-double $(REL_BUILD)/fuzz-float
 	done
 
 # Set-cover merge (the fewest inputs that keep every coverage feature) of the committed corpus
-# and the campaigns' inputs; the hand-made seeds stay, new inputs are added under their sha1.
+# and the campaigns' inputs. The hand-made seeds stay; the other inputs (named by their sha1)
+# are replaced by the merge, which covers every feature of the old ones too. Commit the result.
 fuzz-merge: $(REL_BUILD)/fuzz-double
 	rm -rf $(REL_BUILD)/merged && mkdir -p $(REL_BUILD)/merged
 	$(REL_BUILD)/fuzz-double -set_cover_merge=1 -max_len=$(FUZZ_MAX_LEN) $(REL_BUILD)/merged \
 	  runtime/fuzz/corpus $(wildcard $(REL_BUILD)/corpus-double) $(wildcard $(REL_BUILD)/corpus-float)
-	@seeds=$$(sha1sum runtime/fuzz/corpus/seed_* | cut -d' ' -f1); n=0; \
+	@seeds=$$(sha1sum runtime/fuzz/corpus/seed_* | cut -d' ' -f1); \
+	for f in runtime/fuzz/corpus/*; do b=$$(basename $$f); \
+	  case $$b in seed_*) ;; *) [ -e $(REL_BUILD)/merged/$$b ] || rm $$f ;; esac; done; \
 	for f in $(REL_BUILD)/merged/*; do b=$$(basename $$f); \
-	  echo "$$seeds" | grep -q $$b || [ -e runtime/fuzz/corpus/$$b ] || { cp $$f runtime/fuzz/corpus/$$b; n=$$((n+1)); }; \
-	done; echo "fuzz-merge: $$n new inputs in runtime/fuzz/corpus (commit them)"
+	  echo "$$seeds" | grep -q $$b || cp $$f runtime/fuzz/corpus/$$b; done; \
+	echo "fuzz-merge: runtime/fuzz/corpus now holds $$(ls runtime/fuzz/corpus | wc -l) inputs (commit them)"
 
 # --- soak (verify/soak.py drives runtime/soak/soak.c, the float runtime in the loop) ----------
 soak: $(STAMP) $(DEPS_STAMP)
