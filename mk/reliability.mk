@@ -117,7 +117,7 @@ lint-cppcheck: | $(DEPS_STAMP)
 	@mkdir -p $(REL_BUILD)/cppcheck-double $(REL_BUILD)/cppcheck-float $(REL_BUILD)/cppcheck-gen
 	$(REL_CPPCHECK) -UVTOLGEN_FLOAT --cppcheck-build-dir=$(REL_BUILD)/cppcheck-double runtime
 	$(REL_CPPCHECK) -DVTOLGEN_FLOAT --cppcheck-build-dir=$(REL_BUILD)/cppcheck-float runtime
-	$(REL_CPPCHECK) -UVTOLGEN_FLOAT --cppcheck-build-dir=$(REL_BUILD)/cppcheck-gen generated
+	$(REL_CPPCHECK) -j2 -UVTOLGEN_FLOAT --cppcheck-build-dir=$(REL_BUILD)/cppcheck-gen generated
 
 lint-clang-tidy: | $(DEPS_STAMP)
 	@command -v clang-tidy >/dev/null || { echo "lint: clang-tidy is not installed (it is in APT_PACKAGES via mk/reliability.mk: rm $(DEPS_STAMP) && make deps)"; exit 1; }

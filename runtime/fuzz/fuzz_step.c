@@ -195,9 +195,10 @@ static void from_flat(void *s, const vtg_real *a, size_t n) { memcpy(s, a, n * s
 
 /* --- the nominal inputs -------------------------------------------------------------------- */
 
-/* A valid starting point for the fuzzer: the values of configs/default.toml (a ~1 kg
- * quadrotor). Any parameter set that init accepts would do; the replay of the seed corpus
- * checks that this one is accepted (seed "nominal_hover" must reach OK steps). */
+/* A valid starting point for the fuzzer: a ~1 kg quadrotor, the first values of
+ * configs/default.toml (before the gains were tuned; the committed corpus is encoded
+ * relative to these, so they stay fixed). Any parameter set that init accepts would do:
+ * init() below aborts if init rejects this one. */
 static void nominal_params(vtolgen_rt_params *p)
 {
   int i, j;
