@@ -108,7 +108,10 @@ def c1_19(u_t, mu_d, g):
     since u_t^2 = mu_d1^2 + mu_d2^2 + (g - mu_d3)^2. The design region takes the first branch.
     """
     a = g - mu_d[2]
-    return ca.if_else(a >= 0, u_t + a, (mu_d[0] ** 2 + mu_d[1] ** 2) / (u_t - a))
+    # the second branch divides by u_t - min(a, 0) (= u_t - a where it is taken): positive in
+    # both branches off the singular point u_t = 0, so the branch that is computed and
+    # discarded never divides by zero either (no FE_DIVBYZERO for a flight stack that traps)
+    return ca.if_else(a >= 0, u_t + a, (mu_d[0] ** 2 + mu_d[1] ** 2) / (u_t - ca.fmin(a, 0)))
 
 
 def Q_d_15_16(mu_d, u_t, c1):

@@ -37,7 +37,9 @@ def eta2_26(theta, tau, delta_alpha_sq):
     (the sum of two nearly opposite numbers loses every digit when -theta^T tau >> delta_alpha)."""
     s = ca.dot(theta, tau)
     root = ca.sqrt(s * s + delta_alpha_sq)
-    return ca.if_else(s >= 0, s + root, delta_alpha_sq / (root - s))
+    # root - min(s, 0) > 0 in both branches: the discarded one never divides by zero (in float
+    # root == s once s^2 >> delta_alpha^2)
+    return ca.if_else(s >= 0, s + root, delta_alpha_sq / (root - ca.fmin(s, 0)))
 
 
 def alpha_23(theta, delta_sq, tau, k_alpha, delta_alpha_sq, n):

@@ -123,11 +123,11 @@ typedef char vtolgen_signals_is_packed[(sizeof(vtolgen_signals) == VTOLGEN_SIGNA
 void vtolgen_params_derive(const vtolgen_config *VTG_RESTRICT cfg, vtolgen_params *VTG_RESTRICT par);
 
 /* One controller step, the chain (7)-(70): thrust, torque, estimate rates, Q_d, Omega_d.
- * ops: add 771, cmp 30, div 16, minmax 3, mul 961, sqrt 7, total 1788 */
+ * ops: add 773, cmp 32, div 18, minmax 7, mul 965, sqrt 7, total 1802 */
 void vtolgen_controller(const vtolgen_state *VTG_RESTRICT x, const vtolgen_estimates *VTG_RESTRICT est, const vtolgen_reference *VTG_RESTRICT ref, const vtolgen_params *VTG_RESTRICT par, vtolgen_outputs *VTG_RESTRICT out);
 
 /* The split (65) Omega_d' = f_Omega_d + g_Omega_d theta_a, for logging (not needed by a step).
- * ops: add 916, cmp 26, div 14, minmax 1, mul 1178, sqrt 5, total 2140 */
+ * ops: add 918, cmp 28, div 16, minmax 3, mul 1186, sqrt 5, total 2156 */
 void vtolgen_controller_signals(const vtolgen_state *VTG_RESTRICT x, const vtolgen_estimates *VTG_RESTRICT est, const vtolgen_reference *VTG_RESTRICT ref, const vtolgen_params *VTG_RESTRICT par, vtolgen_signals *VTG_RESTRICT sig);
 
 #endif /* VTOLGEN_GENERATED_H */

@@ -6,6 +6,12 @@
 #ifndef VTOLGEN_REAL_H
 #define VTOLGEN_REAL_H
 #include <math.h>
+/* The guards of runtime/ test for NaN and Inf, and the float/double results are verified
+ * bit for bit across compilers and optimization levels: a build that assumes finite math or
+ * reassociates is not the code that was verified. */
+#if defined(__FAST_MATH__) || (defined(__FINITE_MATH_ONLY__) && __FINITE_MATH_ONLY__)
+#error "vtolgen: do not build with -ffast-math or -ffinite-math-only (see docs/reliability.md)"
+#endif
 /* the generated functions' struct pointers never alias (C99 restrict; empty for C++) */
 #ifdef __cplusplus
 #define VTG_RESTRICT

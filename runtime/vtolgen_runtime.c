@@ -27,8 +27,10 @@ typedef char vtolgen_rt_check_quaternion[
 
 #ifdef VTOLGEN_FLOAT
 #define VTOLGEN_RT_REAL_MAX FLT_MAX
+#define VTOLGEN_RT_REAL_MIN FLT_MIN
 #else
 #define VTOLGEN_RT_REAL_MAX DBL_MAX
+#define VTOLGEN_RT_REAL_MIN DBL_MIN
 #endif
 #define ZERO VTG_R(0.0)
 #define ONE VTG_R(1.0)
@@ -160,6 +162,8 @@ static vtolgen_rt_status validate(const vtolgen_rt_params *prm, vtolgen_params *
   if (!(*mu_d3_bar < c->gravity)) return VTOLGEN_RT_ERR_MU_D3_BAR;
   if (!finite_positive(prm->dt_max)) return VTOLGEN_RT_ERR_DT_MAX;
   if (!all_finite(par, VTOLGEN_PARAMS_SIZE)) return VTOLGEN_RT_ERR_DERIVED;
+  /* delta_alpha^2 of (26) must not underflow: eta2 divides by sqrt(s^2 + delta_alpha^2) - min(s, 0) */
+  if (!(par->dal_sq >= VTOLGEN_RT_REAL_MIN)) return VTOLGEN_RT_ERR_DELTA_ALPHA;
   return VTOLGEN_RT_OK;
 }
 

@@ -192,7 +192,7 @@ typedef enum {
   VTOLGEN_RT_ERR_DELTA_A = 23,          /* 0 < delta_a < g (Assumption 2) */
   VTOLGEN_RT_ERR_DELTA_B = 24,          /* delta_b > 0 (Assumption 2) */
   VTOLGEN_RT_ERR_EPS_ALPHA = 25,        /* eps_alpha > 0 (26) */
-  VTOLGEN_RT_ERR_DELTA_ALPHA = 26,      /* delta_alpha > 0 (26) */
+  VTOLGEN_RT_ERR_DELTA_ALPHA = 26,      /* delta_alpha > 0 (26), delta_alpha^2 not subnormal */
   VTOLGEN_RT_ERR_DELTA_R = 27,          /* delta_r >= 0, finite (Assumption 1) */
   VTOLGEN_RT_ERR_DELTA_RZ = 28,         /* delta_rz < g, finite (Assumption 1) */
   VTOLGEN_RT_ERR_MU_D3_BAR = 29,        /* mu_d3_bar of (59) < g */

@@ -305,8 +305,9 @@ static void test_set_params(tio_counts *c)
   tio_check(c, memcmp(&oa, &ob, sizeof oa) == 0 && memcmp(&a.est, &b.est, sizeof a.est) == 0,
             "set_params", "after a rejected change: as if never called");
   tuned = prm;
-  tuned.cfg.k1 = VTG_R(1.5);
-  tuned.cfg.K_q[2][2] = VTG_R(3.0);
+  /* a valid change whatever the default: a softer position gain only lowers mu_d3_bar (59) */
+  tuned.cfg.k1 = VTG_R(0.5) * prm.cfg.k1;
+  tuned.cfg.K_q[2][2] = VTG_R(1.5) * prm.cfg.K_q[2][2];
   tio_check(c, vtolgen_rt_set_params(&a, &tuned) == VTOLGEN_RT_OK, "set_params", "valid change accepted");
   vtolgen_rt_init(&fresh, &tuned);
   vtolgen_rt_get_estimates(&a, &e);
@@ -429,8 +430,13 @@ static void test_step_guards(tio_counts *c)
             "||q|| = 1.0005 accepted");
   vtolgen_rt_set_estimates(&rt, &e);
   vtolgen_rt_step(&rt, &x, &ref, VTG_R(0.01), &out2);
-  tio_check(c, close_rel(&out.u_t, &out2.u_t, VTOLGEN_OUTPUTS_SIZE, TOL), "guards",
-            "and normalized: same outputs as the unit quaternion");
+  {  /* compare all outputs as flat arrays (memcpy: no indexing past a struct member) */
+    vtg_real fa[VTOLGEN_OUTPUTS_SIZE], fb[VTOLGEN_OUTPUTS_SIZE];
+    memcpy(fa, &out, sizeof fa);
+    memcpy(fb, &out2, sizeof fb);
+    tio_check(c, close_rel(fa, fb, VTOLGEN_OUTPUTS_SIZE, TOL), "guards",
+              "and normalized: same outputs as the unit quaternion");
+  }
   /* NULL pointers */
   tio_check(c, vtolgen_rt_step(&rt, (const vtolgen_state *)0, &ref, VTG_R(0.01), &out) == VTOLGEN_RT_ERR_NULL
             && is_fallback(&out, prm.cfg.mass, prm.cfg.gravity), "guards", "NULL state");
