@@ -10,7 +10,9 @@
  * bit for bit across compilers and optimization levels: a build that assumes finite math or
  * reassociates is not the code that was verified. */
 #if defined(__FAST_MATH__) || (defined(__FINITE_MATH_ONLY__) && __FINITE_MATH_ONLY__)
+#ifndef VTOLGEN_DEMONSTRATE_FAST_MATH_HARM /* defined only by tests/test_reliability_flags.py */
 #error "vtolgen: do not build with -ffast-math or -ffinite-math-only (see docs/reliability.md)"
+#endif
 #endif
 /* the generated functions' struct pointers never alias (C99 restrict; empty for C++) */
 #ifdef __cplusplus

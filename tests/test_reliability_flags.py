@@ -128,7 +128,13 @@ def test_fast_math_defeats_the_nan_guards(tmp_path):
     docs/reliability.md (the flag stays forbidden for reassociation alone)."""
     strict = _probe(tmp_path, ["-O2"])
     assert strict == ("ERR_STATE", "ERR_DT", False), strict
-    fast = _probe(tmp_path, ["-O2", "-ffast-math"])
+    # the headers refuse such a build outright (generated/vtolgen_real.h)
+    res = subprocess.run([shutil.which("gcc"), "-std=c99", "-O2", "-ffast-math", f"-I{GENERATED}",
+                          f"-I{RUNTIME}", "-fsyntax-only", str(RUNTIME / "vtolgen_runtime.c")],
+                         capture_output=True, text=True)
+    assert res.returncode != 0 and "do not build with -ffast-math" in res.stderr, res.stderr
+    # forced past that refusal, it shows why
+    fast = _probe(tmp_path, ["-O2", "-ffast-math", "-DVTOLGEN_DEMONSTRATE_FAST_MATH_HARM"])
     assert fast != strict, f"-ffast-math kept every guard: {fast}"
     assert fast[2] or fast[0] == "OK" or fast[1] == "OK", fast
 
