@@ -1,4 +1,3 @@
-# >>> HELPER SESSIONS: read /work/main/HELPERS.md first (shared-tree rules: own files only, mk/<area>.mk fragments, commit only your paths). <<<
 # vtolgen — the two commands a newcomer needs are `make generate` and `make test`.
 # Both set up everything themselves: Debian packages (when missing), a virtual environment
 # with pinned Python packages (pyproject.toml), then do their work.
