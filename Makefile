@@ -11,8 +11,10 @@ PY := $(VENV)/bin/python
 VTOLGEN := $(VENV)/bin/vtolgen
 STAMP := $(VENV)/.installed-stamp
 DEPS_STAMP := build/.deps-stamp
-# Debian packages the build and the tests use (DESIGN.md, "The bar for C").
-APT_PACKAGES := gcc clang gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm valgrind cppcheck cmake
+# Debian packages the build and the tests use (DESIGN.md, "The bar for C"). They are installed
+# without recommends, so clang's sanitizer and libFuzzer runtime (libclang-rt-14-dev, only
+# recommended by clang on Debian 12) is named explicitly.
+APT_PACKAGES := gcc clang libclang-rt-14-dev gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm valgrind cppcheck cmake
 TEST_STEPS :=
 
 .PHONY: all generate test deps venv check-generated pytest clean help
