@@ -77,13 +77,13 @@ class GeneratedFunction:
             raise ValueError(f"{name}: output size {expr.shape} != {out_layout.size}")
         self.fn = ca.Function(name, [sym for _, _, sym in inputs], [expr],
                               [a for a, _, _ in inputs], [out_name], {"cse": True})
+        self.nodes, self.outputs = self.ssa()
         self.ops = self._count_ops()
 
     def _count_ops(self):
         """Arithmetic operations of the emitted code (after sharing reciprocals), by kind."""
         counts = {}
-        nodes, _ = self.ssa()
-        for kind_, op, _ in nodes:
+        for kind_, op, _ in self.nodes:
             kind = (_BIN.get(op) or _UN.get(op) or (None,))[0] if kind_ == "op" else None
             if kind:
                 counts[kind] = counts.get(kind, 0) + 1
@@ -195,14 +195,13 @@ class GeneratedFunction:
         return order
 
     def body(self):
-        nodes, outputs = self.ssa()
+        nodes, outputs = self.nodes, self.outputs
         order = self.schedule(nodes, outputs)
         name = {}
         lines = [self.prototype(), "{"]
-        by_root = {}
+        pending = {}  # node -> the output fields it is stored into, emitted right after it
         for acc, n in outputs:
-            by_root.setdefault(n, []).append(acc)
-        pending = {n: accs for n, accs in by_root.items()}
+            pending.setdefault(n, []).append(acc)
         for n in order:
             kind, payload, args = nodes[n]
             if kind == "const":

@@ -48,9 +48,16 @@ PARAMS = Layout("params", [
 ], "derived constants read by the controller step")
 
 
+def projection_radii(c):
+    """delta_1..3 of the three projections: (51) uses delta_a + k_theta, (69) delta_a,
+    (70) delta_b; the estimates stay within delta_i + eps_alpha (Section IV). Works on SX
+    fields and on numbers alike."""
+    return c["delta_a"] + c["k_theta"], c["delta_a"], c["delta_b"]
+
+
 def derived_params(c, n):
     """CONFIG fields (dict of SX) -> PARAMS fields (dict of SX)."""
-    d1 = c["delta_a"] + c["k_theta"]
+    d1 = projection_radii(c)[0]
     eps = c["eps_alpha"]
     return {
         "g": c["gravity"], "m": c["mass"], "Ib": c["inertia"],

@@ -21,8 +21,8 @@ from .cbuild import generated_sources, shared_library
 def casadi_functions(n):
     """(params: config -> params, controller: x, est, ref, params -> flat OUTPUTS)."""
     params_fn, ctrl_fn, sig_fn = build_functions(n)
-    x, est, ref, par = (ca.SX.sym(k, f.size1_in(i)) for i, (k, f) in
-                        enumerate(zip(("x", "est", "ref", "par"), [ctrl_fn.fn] * 4)))
+    x, est, ref, par = (ca.SX.sym(k, ctrl_fn.fn.size1_in(i))
+                        for i, k in enumerate(("x", "est", "ref", "par")))
     step = chain.STEP_OUTPUTS.unflatten_sx(ctrl_fn.fn(x, est, ref, par))
     sig = chain.SIGNALS.unflatten_sx(sig_fn.fn(x, est, ref, par))
     both = chain.OUTPUTS.flatten_sx({**step, **sig})

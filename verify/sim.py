@@ -33,6 +33,9 @@ import numpy as np
 from vtolgen.derive import chain
 
 from . import plant as plant_mod
+from vtolgen.derive.params import projection_radii
+
+from .eval_cmd import SINGULAR_TOL
 from .runtime_binding import clip_radii, euler_clip
 
 LOG = chain.STEP_OUTPUTS                      # what one controller step computes (the C struct)
@@ -44,7 +47,6 @@ O_QT, O_OD = LOG.offsets["q_tilde"], LOG.offsets["omega_d"]
 # positions of the STEP_OUTPUTS fields inside the flat OUTPUTS vector of the CasADi backend
 _STEP_IN_ALL = np.concatenate([np.arange(chain.OUTPUTS.offsets[f.name],
                                          chain.OUTPUTS.offsets[f.name] + f.size) for f in LOG.fields])
-SINGULAR_TOL = 1e-9   # as verify/eval_cmd.py and runtime/vtolgen_runtime.h (double)
 
 
 class SimulationError(RuntimeError):
@@ -55,8 +57,7 @@ class SimulationError(RuntimeError):
 
 def projection_bounds(cfg):
     """delta_i + eps_alpha: the bounds ||theta_i_hat|| < delta_i + eps_alpha of Section IV."""
-    v = cfg.values
-    return tuple(d + v["eps_alpha"] for d in (v["delta_a"] + v["k_theta"], v["delta_a"], v["delta_b"]))
+    return tuple(d + cfg.values["eps_alpha"] for d in projection_radii(cfg.values))
 
 
 def discrete_adaptation(est, rates, dt, rho):
@@ -292,6 +293,14 @@ def simulate(controller, trajectory, x0, plant_params, options, est0=None, label
             return floor
         return thrust
 
+    def log_outputs(k, thrust, torque, y):
+        """Sample k of the applied thrust and torque and of the controller's outputs."""
+        TH[k], TQ[k] = thrust, torque
+        if Y is not None:
+            Y[k] = y
+        elif y is not None:
+            ATT[k] = y.get("att_err", np.nan)
+
     try:
         if options.mode == "zoh":
             h = dt / options.substeps
@@ -307,11 +316,7 @@ def simulate(controller, trajectory, x0, plant_params, options, est0=None, label
                 else:
                     thrust, torque, y = controller.step(x, ref, dt)
                 thrust = actuate(thrust)
-                TH[k], TQ[k] = thrust, torque
-                if Y is not None:
-                    Y[k] = y
-                elif y is not None:
-                    ATT[k] = y.get("att_err", np.nan)
+                log_outputs(k, thrust, torque, y)
                 if k == N:
                     break
                 for _ in range(options.substeps):
@@ -331,11 +336,7 @@ def simulate(controller, trajectory, x0, plant_params, options, est0=None, label
                 ref = trajectory.flat(t)
                 T[k], X[k], Z[k], REF[k] = t, x, z, ref
                 k1x, k1z, thrust, torque, y = rhs(x, z, t, True)
-                TH[k], TQ[k] = thrust, torque
-                if Y is not None:
-                    Y[k] = y
-                elif y is not None:
-                    ATT[k] = y.get("att_err", np.nan)
+                log_outputs(k, thrust, torque, y)
                 if k == N:
                     break
                 half = 0.5 * dt

@@ -324,9 +324,8 @@ def plot_trace(csv_path, png_path, rep, cfg):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     d = np.genfromtxt(csv_path, delimiter=",", names=True)
-    v = cfg.values
-    bounds = (v["delta_a"] + v["k_theta"] + v["eps_alpha"], v["delta_a"] + v["eps_alpha"],
-              v["delta_b"] + v["eps_alpha"])
+    from .sim import projection_bounds
+    bounds = projection_bounds(cfg)
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(11, 6), sharex=True)
     a1.semilogy(d["t"], d["e_max"], lw=0.6, label="||p - r|| (max per 100 ms)")
     for f in rep["faults"]:

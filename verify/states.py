@@ -7,6 +7,8 @@ where the projection alpha (23) is active.
 """
 import numpy as np
 
+from vtolgen.derive.params import projection_radii
+
 
 def _in_ball(rng, radius_lo, radius_hi):
     d = rng.normal(size=3)
@@ -39,11 +41,8 @@ def random_case(rng, cfg, active_share=0.4):
     x = np.concatenate([ref[0:3] + rng.normal(0, 1.5, 3), ref[3:6] + rng.normal(0, 1.5, 3),
                         q, rng.normal(0, 1.5, 3)])
     act = rng.uniform(size=3) < active_share
-    est = np.concatenate([
-        random_estimate(rng, v["delta_a"] + v["k_theta"], v["eps_alpha"], act[0]),
-        random_estimate(rng, v["delta_a"], v["eps_alpha"], act[1]),
-        random_estimate(rng, v["delta_b"], v["eps_alpha"], act[2]),
-    ])
+    est = np.concatenate([random_estimate(rng, d, v["eps_alpha"], a)
+                          for d, a in zip(projection_radii(v), act)])
     return x, est, ref
 
 
