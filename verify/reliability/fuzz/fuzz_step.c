@@ -37,10 +37,13 @@
  *   then up to MAX_OPS operations, each one op byte (value % 8):
  *     0-4 step: a mask byte (bit 0 p, 1 v, 2 q, 3 omega, 4 r, 5 r' r'', 6 r''' r'''', 7 dt);
  *         the groups whose bit is set are decoded (relative to the previous step's input),
- *         the others repeat it; the q group starts with a quaternion-mode byte.
+ *         the others repeat it; the q group starts with a quaternion-mode byte. Op 4 then
+ *         also reads the heading (extension): 3 reals psi, psi', psi'' (relative to the
+ *         previous step's, nominal 0); ops 0-3 repeat the previous heading.
  *     5 set_params (decoded like the initial parameters, relative to those in force)
  *     6 set_estimates (9 reals relative to the current estimates)
- *     7 a sub-byte: reset, or one of the NULL-pointer calls.
+ *     7 a sub-byte: reset, one of the NULL-pointer calls, or set_hemisphere (extension) with
+ *         one real delta_h (relative to the default 0.2): accepted iff 0 < delta_h <= 1.
  * If init rejects the decoded parameters, I2-I5 are checked on the uninitialized object,
  * then it is initialized with the nominal set so that the operations still run.
  *
@@ -370,6 +373,14 @@ static void rd_step(reader *r, step_input *in)
   if (mask & 128u) in->dt = rd_real(r, in->dt, VTOLGEN_R(1e-3));
 }
 
+/* Op 4: the heading of the reference (extension), psi, psi', psi'' after the step's groups. */
+static void rd_heading(reader *r, step_input *in)
+{
+  in->ref.psi = rd_real(r, in->ref.psi, VTOLGEN_R(0.0));
+  in->ref.psi_d1 = rd_real(r, in->ref.psi_d1, VTOLGEN_R(0.0));
+  in->ref.psi_d2 = rd_real(r, in->ref.psi_d2, VTOLGEN_R(0.0));
+}
+
 /* --- the invariants ---------------------------------------------------------------------------- */
 
 static int known_status(int st) { return strcmp(vtolgen_rt_status_name(st), "UNKNOWN") != 0; }
@@ -589,7 +600,7 @@ static void op_misc(twin *t, reader *r, step_input *in, int op)
 {
   vtolgen_outputs oa, ob;
   vtolgen_estimates before = t->a.est, e;
-  unsigned k = rd_byte(r) % 6u;
+  unsigned k = rd_byte(r) % 7u;
   int sa = 0, sb = 0;
   memset(&oa, 0x5a, sizeof oa);
   memset(&ob, 0x5a, sizeof ob);
@@ -624,6 +635,20 @@ static void op_misc(twin *t, reader *r, step_input *in, int op)
     check_outputs(sa, &oa, &t->a.prm, 0, op);
     same(t, sa, sb, &oa, &ob, op);
     return;
+  case 6: { /* set_hemisphere (extension, header section 9) */
+    vtolgen_real dh = rd_real(r, VTOLGEN_RT_DELTA_H_DEFAULT, VTOLGEN_RT_DELTA_H_DEFAULT);
+    int valid = dh > VTOLGEN_R(0.0) && dh <= VTOLGEN_RT_DELTA_H_PAPER;
+    sa = vtolgen_rt_set_hemisphere(&t->a, dh);
+    sb = vtolgen_rt_set_hemisphere(&t->b, dh);
+    count_status(g_fuzz_stats.other_status, sa);
+    if (sa != (valid ? VTOLGEN_RT_OK : VTOLGEN_RT_ERR_DELTA_H))
+      fail("I2: set_hemisphere accepted a delta_h outside (0, 1] or rejected one inside", op, sa);
+    same(t, sa, sb, NULL, NULL, op);
+    if (memcmp(&before, &t->a.est, sizeof before) != 0)
+      fail("I5: set_hemisphere changed the estimates", op, sa);
+    check_estimates(&t->a, op, sa);
+    return;
+  }
   default:
     sa = vtolgen_rt_get_estimates(&t->a, NULL);
     sb = vtolgen_rt_get_estimates(&t->b, NULL);
@@ -692,6 +717,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
               code <= 4 ? "step" : code == 5 ? "set_params" : code == 6 ? "set_estimates" : "misc");
     if (code <= 4) {
       rd_step(&r, &in);
+      if (code == 4) rd_heading(&r, &in);
       op_step(&t, &in, op);
     } else if (code == 5) {
       op_set_params(&t, &r, op);

@@ -87,6 +87,12 @@ def step(mask=0, p=None, v=None, q=None, w=None, r=None, rd12=None, rd34=None, d
     return out
 
 
+def step_heading(psi=KEEP, psi_d1=KEEP, psi_d2=KEEP, **groups):
+    """Op 4: a step (groups as in step()) that also sets the heading (extension) psi, psi',
+    psi'' (reals relative to the previous step's, nominal 0)."""
+    return b"\x04" + step(**groups)[1:] + psi + psi_d1 + psi_d2
+
+
 def quat_components(*c):
     return b"\x00" + reals(*c)
 
@@ -127,6 +133,11 @@ def misc(k):
     """0 reset, 1 step(NULL state), 2 step(NULL setpoint), 3 step(NULL out),
     4 step(NULL self), 5 get_estimates(NULL)."""
     return b"\x07" + bytes([k])
+
+
+def set_hemisphere(delta_h):
+    """misc 6: set_hemisphere (extension) with one real delta_h, relative to the default 0.2."""
+    return b"\x07\x06" + delta_h
 
 
 PARAMS_NOMINAL = b"\x00"
@@ -208,6 +219,23 @@ def seeds():
     s["adaptation_clip"] = params_groups(0, 0, 0, 0, 0, 0, 0, 0, 112) + \
         step(p=(val(20.0), val(-20.0), val(10.0)), v=(val(5.0), val(-5.0), val(2.0)),
              dt=scale(5)) + repeat(30)
+    # heading and hemisphere (extensions): a heading ramp and a jump on a moving setpoint, bad
+    # headings (NaN, Inf, the input bound), the measured quaternion's sign flipped in flight,
+    # the hemisphere hysteresis set to valid and invalid values
+    s["heading_ramp"] = PARAMS_NOMINAL + step_heading(val(0.5), val(0.25), val(0.125)) + \
+        repeat(20) + step_heading(val(3.0), val(-1.0), KEEP,
+                                  rd12=(val(0.5), KEEP, KEEP, KEEP, KEEP, KEEP)) + repeat(20)
+    s["heading_bad"] = PARAMS_NOMINAL + step_heading(NAN) + repeat(2) + \
+        step_heading(NOM, INF) + step_heading(KEEP, NOM, NINF) + step_heading(edge(0), NOM, NOM) + \
+        repeat(2) + step_heading(edge(2)) + step_heading(NOM) + repeat(2)
+    s["quaternion_sign_flip"] = PARAMS_NOMINAL + step(q=quat_dir(127, 10, -5, 3)) + repeat(10) + \
+        step(q=quat_dir(-127, -10, 5, -3)) + repeat(10) + step(q=quat_dir(0, 127, 0, 0)) + \
+        repeat(10) + step(q=quat_dir(0, -127, 0, 0)) + repeat(10)
+    s["hemisphere_settings"] = PARAMS_NOMINAL + set_hemisphere(val(1.0)) + \
+        step(q=quat_dir(-127, 0, 0, 0)) + repeat(5) + set_hemisphere(NAN) + \
+        set_hemisphere(ZERO) + set_hemisphere(val(1.5)) + set_hemisphere(val(-0.25)) + \
+        set_hemisphere(NOM) + step(q=quat_dir(-127, 0, 0, 0)) + repeat(5) + \
+        set_hemisphere(val(0.0078125)) + step(q=quat_dir(0, 127, 0, 127)) + repeat(5)
     return s
 
 
