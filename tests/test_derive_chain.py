@@ -8,6 +8,7 @@ from vtolgen.derive import chain
 from vtolgen.derive.params import CONFIG, DERIVED
 from vtolgen.derive.so3 import S, Z_HAT, quat_mul_2
 from vtolgen.verify.bindings.backends import casadi_functions
+from vtolgen.verify.paper.design_trajectory import circle_reference, omega_d_fd_vs_ad, random_attitude
 
 
 @pytest.fixture(scope="module")
@@ -27,63 +28,19 @@ def fn(sym, exprs, extra=()):
 
 def test_omega_d_dot_matches_finite_differences_of_a_trajectory(cfg, sym):
     """Integrate the design model (v' = mu + theta_a, Q' from (5), theta1' from (51), an
-    exogenous smooth Omega(t), an analytic reference) with CVODES at tight tolerance, and
-    compare a 6th-order central difference of Omega_d(t) with f_Od + g_Od theta_a."""
+    exogenous smooth Omega(t), a circle reference, heading 0) with CVODES at tight tolerance,
+    and compare a 6th-order central difference of Omega_d(t) with f_Od + g_Od theta_a
+    (verify/paper/design_trajectory.py). Both sides of theta1_hat's sphere are compared: one run
+    starts inside the ball, one in the shell where the projection acts (dense samples there)."""
     inputs, s, args, par = sym
-    x_flat, x = inputs["x"]
-    est_flat, est = inputs["est"]
-    ref_flat = inputs["ref"][0]
-    par_flat = inputs["par"][0]
     t = ca.SX.sym("t")
-    w = 0.7
-    circle = lambda k: ca.vertcat(1.5 * w**k * ca.cos(w * t + k * np.pi / 2),
-                                  1.5 * w**k * ca.sin(w * t + k * np.pi / 2),
-                                  -1.0 if k == 0 else 0.0)
-    ref_t = ca.vertcat(*[circle(k) for k in range(5)], ca.SX.zeros(3))  # heading 0: the paper
-    omega_t = ca.vertcat(0.8 * ca.sin(1.3 * t), -0.5 * ca.cos(0.9 * t), 0.3)
-    theta_a = np.array([0.4, -0.3, 0.25])
-    # the ODE state: p, v, q, theta1 (theta2, theta3 do not enter Omega_d)
-    y = ca.SX.sym("y", 13)
-    xs = ca.vertcat(y[0:10], omega_t)
-    ests = ca.vertcat(y[10:13], ca.SX.zeros(6))
-    sub = lambda e: ca.substitute(ca.substitute(ca.substitute(e, x_flat, xs), est_flat, ests),
-                                  ref_flat, ref_t)
-    from vtolgen.derive.so3 import quat_dot_5
-    rhs = ca.vertcat(xs[3:6], sub(s["mu"]) + theta_a, quat_dot_5(xs[6:10], omega_t),
-                     sub(s["theta1_dot"]))
-    rhs = ca.substitute(rhs, par_flat, par)
-    ode = {"x": y, "t": t, "ode": rhs}
-    om_d = ca.Function("om_d", [y, t], [ca.substitute(sub(s["Omega_d"]), par_flat, par)])
-    split = ca.Function("split", [y, t], [ca.substitute(sub(s["f_Od"] + s["g_Od"] @ theta_a),
-                                                         par_flat, par)])
-    h = 5e-4
-    ts = np.arange(0.0, 3.0 + 1e-12, h)
-    integ = ca.integrator("I", "cvodes", ode, 0.0, ts, {"abstol": 1e-13, "reltol": 1e-13,
-                                                         "max_num_steps": 200000})
-    rng = np.random.default_rng(3)
-    q0 = rng.normal(size=4)
-    q0 /= np.linalg.norm(q0)
-    # With n = 1, eta1 (25) is C^1: Omega_d is only C^1 in time where theta1_hat crosses the
-    # sphere ||theta1_hat|| = delta_a + k_theta, and a central difference needs smoothness
-    # across its stencil. Stencils that straddle the sphere are left out; both sides of it are
-    # compared: one run starts inside the ball, one in the shell where the projection acts.
     d1 = cfg.values["delta_a"] + cfg.values["k_theta"]
     direction = np.array([0.6, -0.48, 0.64]) / np.linalg.norm([0.6, -0.48, 0.64])
-    worst, compared = 0.0, {1.0: 0, -1.0: 0}
-    for theta1_0 in (0.2 * direction, (d1 + 0.6 * cfg.values["eps_alpha"]) * direction):
-        y0 = np.concatenate([[0.5, -0.3, -0.2], [0.2, 0.1, -0.4], q0, theta1_0])
-        Y = np.asarray(integ(x0=y0)["xf"])
-        Y = np.concatenate([y0[:, None], Y], axis=1) if Y.shape[1] == len(ts) - 1 else Y
-        side = np.sign(np.sum(Y[10:13] ** 2, axis=0) - d1 * d1)
-        for k in [*range(3, 400), *range(400, len(ts) - 3, 14)]:  # dense while in the shell
-            if len(set(side[k - 3:k + 4])) > 1:
-                continue
-            compared[side[k]] += 1
-            # 6th-order central difference: (f(+3)-9f(+2)+45f(+1)-45f(-1)+9f(-2)-f(-3)) / 60h
-            fd = sum(c * np.asarray(om_d(Y[:, k + j], ts[k + j]))
-                     for j, c in ((3, 1), (2, -9), (1, 45), (-1, -45), (-2, 9), (-3, -1))) / (60 * h)
-            ad = np.asarray(split(Y[:, k], ts[k]))
-            worst = max(worst, np.max(np.abs(fd - ad)) / np.max(np.abs(ad)))
+    y0s = [np.concatenate([[0.5, -0.3, -0.2], [0.2, 0.1, -0.4], random_attitude(), theta1_0])
+           for theta1_0 in (0.2 * direction, (d1 + 0.6 * cfg.values["eps_alpha"]) * direction)]
+    worst, compared = omega_d_fd_vs_ad(inputs, s, par, t, circle_reference(t),
+                                       np.array([0.4, -0.3, 0.25]), y0s, 3.0, 5e-4,
+                                       every=14, dense=400)
     print("Omega_d' AD vs finite differences: worst relative error", worst, compared)
     assert compared[1.0] >= 20 and compared[-1.0] >= 20, compared
     assert worst <= 1e-6

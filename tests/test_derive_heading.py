@@ -9,6 +9,7 @@ import pytest
 from vtolgen.derive import chain, generate
 from vtolgen.derive.so3 import S, Z_HAT, quat_inv, quat_mul_2, rot_R
 from vtolgen.verify.bindings.random_cases import random_cases
+from vtolgen.verify.paper.design_trajectory import circle_reference, omega_d_fd_vs_ad, random_attitude
 
 
 @pytest.fixture(scope="module")
@@ -31,23 +32,31 @@ def fn(sym, exprs, extra=()):
     return lambda x, est, ref, *more: [np.asarray(v) for v in f(x, est, ref, par, *more)]
 
 
+def differences(pairs):
+    """Over pairs (a, b) of unpacked outputs: the names that differ bit-wise anywhere, and the
+    worst norm-wise relative difference max|a - b| / max|b| among them."""
+    differing, worst = set(), 0.0
+    for a, b in pairs:
+        for name in a:
+            if not np.array_equal(a[name], b[name]):
+                differing.add(name)
+                worst = max(worst, np.max(np.abs(np.asarray(a[name]) - b[name])) / np.max(np.abs(b[name])))
+    return differing, worst
+
+
 def test_heading_zero_is_the_papers_chain(cfg, cases):
     """psi = psi' = psi'' = 0: every output of both generated functions equals the paper's
     chain (heading=False) bit for bit, except theta2' (the reverse sweep g_Od^T I_b Omega~ sums
     its adjoints in another order: one rounding), which is within 1e-15 norm-wise."""
     fh, fp = generate.build_functions(cfg.n), generate.build_functions(cfg.n, heading=False)
     par = np.asarray(fh[0].fn(cfg.vector())).reshape(-1)
-    worst, differing = 0.0, set()
+    pairs = []
     for x, est, ref in cases:
         assert np.all(ref[15:18] == 0)
         for k, lay in ((1, chain.STEP_OUTPUTS), (2, chain.SIGNALS)):
-            a = lay.unpack(np.asarray(fh[k].fn(x, est, ref, par)).ravel())
-            b = lay.unpack(np.asarray(fp[k].fn(x, est, ref, par)).ravel())
-            for name in a:
-                if not np.array_equal(a[name], b[name]):
-                    differing.add(name)
-                    worst = max(worst, np.max(np.abs(np.asarray(a[name]) - b[name]))
-                                / np.max(np.abs(b[name])))
+            pairs.append((lay.unpack(np.asarray(fh[k].fn(x, est, ref, par)).ravel()),
+                          lay.unpack(np.asarray(fp[k].fn(x, est, ref, par)).ravel())))
+    differing, worst = differences(pairs)
     print("psi = 0 against the paper's chain: differing outputs", differing, "worst", worst)
     assert differing <= {"theta2_dot"}, differing
     assert worst <= 1e-15, worst
@@ -61,15 +70,9 @@ def test_heading_zero_generated_c_equals_the_papers_generated_c(cfg, cases, c_do
     for name, text in files.items():
         (tmp_path / name).write_text(text)
     paper = backends.CBackend(cfg, "double", generated=tmp_path)
-    worst, differing = 0.0, set()
-    for x, est, ref in cases:
-        a = chain.OUTPUTS.unpack(c_double.evaluate(x, est, ref))
-        b = chain.OUTPUTS.unpack(paper.evaluate(x, est, ref))
-        for name in a:
-            if not np.array_equal(a[name], b[name]):
-                differing.add(name)
-                worst = max(worst, np.max(np.abs(np.asarray(a[name]) - b[name]))
-                            / np.max(np.abs(b[name])))
+    differing, worst = differences([(chain.OUTPUTS.unpack(c_double.evaluate(x, est, ref)),
+                                     chain.OUTPUTS.unpack(paper.evaluate(x, est, ref)))
+                                    for x, est, ref in cases])
     print("generated C at psi = 0 against the paper's C: differing", differing, "worst", worst)
     assert differing <= {"theta2_dot"}, differing
     assert worst <= 1e-15, worst
@@ -228,56 +231,14 @@ def test_omega_d_dot_affine_in_theta_a_with_heading(cfg, sym, heading_cases):
 def test_omega_d_dot_matches_finite_differences_with_heading(cfg, sym):
     """A turning trajectory: circle plus psi(t) = 0.4 + 0.9 t + 0.3 sin(1.7 t) (any heading,
     through +-pi), design model integrated by CVODES; a 6th-order central difference of
-    Omega_d(t) against f_Od + g_Od theta_a (AD), relative error <= 1e-6."""
+    Omega_d(t) against f_Od + g_Od theta_a (AD), relative error <= 1e-6
+    (verify/paper/design_trajectory.py)."""
     inputs, s, par = sym
-    x_flat = inputs["x"][0]
-    est_flat = inputs["est"][0]
-    ref_flat = inputs["ref"][0]
-    par_flat = inputs["par"][0]
     t = ca.SX.sym("t")
-    w = 0.7
-    circle = lambda k: ca.vertcat(1.5 * w**k * ca.cos(w * t + k * np.pi / 2),
-                                  1.5 * w**k * ca.sin(w * t + k * np.pi / 2),
-                                  -1.0 if k == 0 else 0.0)
     psi = 0.4 + 0.9 * t + 0.3 * ca.sin(1.7 * t)
-    ref_t = ca.vertcat(*[circle(k) for k in range(5)], psi, ca.jacobian(psi, t),
-                       ca.jacobian(ca.jacobian(psi, t), t))
-    omega_t = ca.vertcat(0.8 * ca.sin(1.3 * t), -0.5 * ca.cos(0.9 * t), 0.3)
-    theta_a = np.array([0.4, -0.3, 0.25])
-    y = ca.SX.sym("y", 13)
-    xs = ca.vertcat(y[0:10], omega_t)
-    ests = ca.vertcat(y[10:13], ca.SX.zeros(6))
-    sub = lambda e: ca.substitute(ca.substitute(ca.substitute(e, x_flat, xs), est_flat, ests),
-                                  ref_flat, ref_t)
-    from vtolgen.derive.so3 import quat_dot_5
-    rhs = ca.vertcat(xs[3:6], sub(s["mu"]) + theta_a, quat_dot_5(xs[6:10], omega_t),
-                     sub(s["theta1_dot"]))
-    rhs = ca.substitute(rhs, par_flat, par)
-    om_d = ca.Function("om_d", [y, t], [ca.substitute(sub(s["Omega_d"]), par_flat, par)])
-    split = ca.Function("split", [y, t], [ca.substitute(sub(s["f_Od"] + s["g_Od"] @ theta_a),
-                                                         par_flat, par)])
-    h = 5e-4
-    ts = np.arange(0.0, 2.0 + 1e-12, h)
-    integ = ca.integrator("I", "cvodes", {"x": y, "t": t, "ode": rhs}, 0.0, ts,
-                          {"abstol": 1e-13, "reltol": 1e-13, "max_num_steps": 200000})
-    rng = np.random.default_rng(3)
-    q0 = rng.normal(size=4)
-    q0 /= np.linalg.norm(q0)
-    y0 = np.concatenate([[0.5, -0.3, -0.2], [0.2, 0.1, -0.4], q0, [0.1, -0.05, 0.08]])
-    Y = np.asarray(integ(x0=y0)["xf"])
-    Y = np.concatenate([y0[:, None], Y], axis=1) if Y.shape[1] == len(ts) - 1 else Y
-    # eta1 (25) is only C^1 for n = 1 where theta1_hat crosses its sphere: stencils across it
-    # are left out (as in tests/test_derivation.py)
-    d1 = cfg.values["delta_a"] + cfg.values["k_theta"]
-    side = np.sign(np.sum(Y[10:13] ** 2, axis=0) - d1 * d1)
-    worst, n = 0.0, 0
-    for k in range(3, len(ts) - 3, 7):
-        if len(set(side[k - 3:k + 4])) > 1:
-            continue
-        fd = sum(c * np.asarray(om_d(Y[:, k + j], ts[k + j]))
-                 for j, c in ((3, 1), (2, -9), (1, 45), (-1, -45), (-2, 9), (-3, -1))) / (60 * h)
-        ad = np.asarray(split(Y[:, k], ts[k]))
-        worst = max(worst, np.max(np.abs(fd - ad)) / np.max(np.abs(ad)))
-        n += 1
+    y0 = np.concatenate([[0.5, -0.3, -0.2], [0.2, 0.1, -0.4], random_attitude(), [0.1, -0.05, 0.08]])
+    worst, compared = omega_d_fd_vs_ad(inputs, s, par, t, circle_reference(t, psi),
+                                       np.array([0.4, -0.3, 0.25]), [y0], 2.0, 5e-4, every=7)
+    n = sum(compared.values())
     print("Omega_d' with heading, AD vs finite differences: worst relative error", worst, n)
     assert n >= 500 and worst <= 1e-6, worst
