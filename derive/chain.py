@@ -16,6 +16,20 @@ heading of the desired body x axis once the desired attitude is brought level al
 shortest rotation (docs/attitude-extensions.md). With psi = psi' = psi'' = 0 every number is
 the paper's, bit for bit (build_chain(n, heading=False) is the paper's chain as printed).
 
+Extension beyond the paper (labelled "drag extension" wherever it enters; structural:
+build_chain(n, drag=True), off by default, so the default chain is the one above, bit for bit):
+a known linear drag in the design model, v' = mu + theta_a - D v (D constant, 1/s, world
+frame, positive semi-definite, from the config). mu_d (35) gains + D v (drag_mu_d_35), so the
+error dynamics v~' = f_v1 + theta1~ of (36)-(37) are the paper's exactly, and
+mu_d' = f_mu_d + g_mu_d theta1~ with g_mu_d = D - K_v phi(v~) (paper: -K_v phi(v~)) and
+f_mu_d gaining D (f_v1 + r''). Hence tau2 (50) gains -gamma_q D^T Phi^T q~ (drag_tau2_50: the
+theta1~ term of V1' that the tuning function removes) and h_beta1 (52) gains D (f_v1 + r'') and
++gamma_theta1 gamma_q D^T Phi^T q~ (drag_h_beta1_52: the known part of mu_d', through
+theta1_hat' = gamma_theta1 (tau2 + alpha1)); W1 (54), W2 (55) and (57) keep the paper's form.
+Omega_d (56) is then formed as in the paper and Omega_d' (65) is AD along the design model with
+the drag (design_model_rates). theta_a still enters only through v', so g_Omega_d = dOmega_d/dv
+(the step form's reverse sweep) holds unchanged (docs/drag-extension.md).
+
 Readings of the transcription applied here (each proved by a test that computes):
   (34) tau1 = -k_theta phi(v~) (mu + theta1_hat + k_theta z(v~) - r'')   [theta_1 read as theta1_hat]
   (36) v~' = f_v1 + theta1~   (the second line "= f_v1 + theta_2" is a transcription artefact)
@@ -26,7 +40,7 @@ Readings of the transcription applied here (each proved by a test that computes)
 import casadi as ca
 
 from .layout import Field, Layout
-from .params import DERIVED
+from .params import derived_layout
 from .projection import alpha_23
 from .so3 import S, Z_HAT, quat_dot_5, quat_inv, quat_mul_2, rot_R
 
@@ -115,6 +129,12 @@ def errors_7_8(x, ref):
 def mu_d_35(ref, theta1, p_tilde, v_tilde, P):
     """(35): mu_d = r'' - theta1_hat - K_p z(p~) - K_v z(v~)."""
     return ref["r_d2"] - theta1 - P["K_p"] @ z_29(p_tilde) - P["K_v"] * z_29(v_tilde)
+
+
+def drag_mu_d_35(mu_d, drag_v):
+    """Drag extension of (35): mu_d + D v (D v given), the known drag cancelled in the design
+    model v' = mu + theta_a - D v, so that v~' = f_v1 + theta1~ as in (36)."""
+    return mu_d + drag_v
 
 
 def thrust_14(mu_d, g):
@@ -241,6 +261,13 @@ def tau2_50(v_tilde, f_v1, PhiT_q, P):
             + P["Gamma_v"] @ v_tilde)
 
 
+def drag_tau2_50(tau2, DT_PhiT_q):
+    """Drag extension of (50): tau2 - gamma_q D^T Phi^T q~ (gamma_q D^T Phi^T q~ given): with
+    g_mu_d = D - K_v phi(v~), the theta1~ term -gamma_q q~^T Phi g_mu_d theta1~ of V1' is
+    removed by tau2 = ... - gamma_q g_mu_d^T Phi^T q~ = ... + gamma_q (K_v phi(v~) - D^T) Phi^T q~."""
+    return tau2 - DT_PhiT_q
+
+
 def theta1_dot_51(theta1, tau2, P, n):
     """(51): theta1_hat' = g_th1 (tau2 + alpha(theta1_hat, delta_a + k_theta, tau2))."""
     a = alpha_23(theta1, P["delta1_sq"], tau2, P["k_alpha1"], P["delta_alpha_sq"], n)
@@ -252,6 +279,13 @@ def h_beta1_52(ref, p_tilde, v_tilde, alpha1, P):
     - K_p phi(p~) v~ + k_v phi(v~) K_p z(p~)."""
     return (ref["r_d3"] - P["gamma_theta1_Gamma_v"] @ v_tilde - P["gamma_theta1"] * alpha1
             - P["K_p"] @ phi_30_times(p_tilde, v_tilde) + P["k_v"] * phi_30_times(v_tilde, P["K_p"] @ z_29(p_tilde)))
+
+
+def drag_h_beta1_52(h_beta1, ref, f_v1, DT_PhiT_q, P):
+    """Drag extension of (52): h_beta1 + D (f_v1 + r'') + gamma_theta1 gamma_q D^T Phi^T q~: the
+    known part of mu_d' that the drag adds, D v' = D (v~' + r'') = D (f_v1 + r'') + D theta1~
+    (the theta1~ part is in g_mu_d), and -theta1_hat' through drag_tau2_50's term."""
+    return h_beta1 + P["drag"] @ (f_v1 + ref["r_d2"]) + P["gamma_theta1"] * DT_PhiT_q
 
 
 def Omega_d_56(Phi_h_beta1, u_t, q_bar, R, v_tilde, q_tilde, P):
@@ -285,12 +319,16 @@ def theta3_dot_70(theta3, R, Omega_tilde, P, n):
 
 # --- the chain -----------------------------------------------------------------------------
 
-def virtual_controls(x, est, ref, P, n, heading=True):
+def virtual_controls(x, est, ref, P, n, heading=True, drag=False):
     """Everything up to Omega_d (56): the part of the chain that is differentiated in time.
-    heading=False: the paper as printed (the heading fields of the reference are unused)."""
+    heading=False: the paper as printed (the heading fields of the reference are unused).
+    drag=True: the drag extension (P has D, gamma_q D^T; s["drag_v"] = D v)."""
     s = {}
     s["p_tilde"], s["v_tilde"] = errors_7_8(x, ref)
     s["mu_d"] = mu_d_35(ref, est["theta1"], s["p_tilde"], s["v_tilde"], P)
+    if drag:  # extension: mu_d + D v
+        s["drag_v"] = P["drag"] @ x["v"]
+        s["mu_d"] = drag_mu_d_35(s["mu_d"], s["drag_v"])
     s["u_t"] = thrust_14(s["mu_d"], P["gravity"])
     s["c1"] = c1_19(s["u_t"], s["mu_d"], P["gravity"])
     s["Q_p"] = Q_d_15_16(s["mu_d"], s["u_t"], s["c1"])
@@ -318,9 +356,15 @@ def virtual_controls(x, est, ref, P, n, heading=True):
     s["mu_tilde"] = s["mu"] - s["mu_d"]  # (10)
     s["f_v1"] = f_v1_37(s["p_tilde"], s["v_tilde"], s["mu_tilde"], P)
     # (50): Phi^T q~; under the heading extension Phi_psi^T q~ = Phi^T R_z^T q~
-    s["tau2"] = tau2_50(s["v_tilde"], s["f_v1"], s["gamma_Phi"] * (s["Psi"].T @ rot_T(s["q_tilde"])), P)
+    s["PhiT_q"] = s["gamma_Phi"] * (s["Psi"].T @ rot_T(s["q_tilde"]))
+    s["tau2"] = tau2_50(s["v_tilde"], s["f_v1"], s["PhiT_q"], P)
+    if drag:  # extension: tau2 - gamma_q D^T Phi^T q~
+        s["DT_PhiT_q"] = P["gamma_q_drag_T"] @ s["PhiT_q"]
+        s["tau2"] = drag_tau2_50(s["tau2"], s["DT_PhiT_q"])
     s["theta1_dot"], s["alpha1"] = theta1_dot_51(est["theta1"], s["tau2"], P, n)
     s["h_beta1"] = h_beta1_52(ref, s["p_tilde"], s["v_tilde"], s["alpha1"], P)
+    if drag:  # extension: + D (f_v1 + r'') + gamma_theta1 gamma_q D^T Phi^T q~
+        s["h_beta1"] = drag_h_beta1_52(s["h_beta1"], ref, s["f_v1"], s["DT_PhiT_q"], P)
     Phi_h = s["gamma_Phi"] * (s["Psi"] @ s["h_beta1"])
     if heading:  # extension: Phi_psi h_beta1 + psi' z_hat (beta_heading)
         Phi_h = beta_heading(Phi_h, cs, ref["psi_d1"])
@@ -330,8 +374,12 @@ def virtual_controls(x, est, ref, P, n, heading=True):
 
 def design_model_rates(x, est, ref, s, theta_a):
     """Time derivatives of (x, theta1_hat, reference) along the design model: (3), (4) with the
-    coupling neglected (v' = mu + theta_a), (5), (51) and the reference derivatives."""
-    xdot = {"p": x["v"], "v": s["mu"] + theta_a, "q": quat_dot_5(x["q"], x["omega"]),
+    coupling neglected (v' = mu + theta_a), (5), (51) and the reference derivatives. Drag
+    extension (s has "drag_v"): v' = mu + theta_a - D v."""
+    vdot = s["mu"] + theta_a
+    if "drag_v" in s:  # extension
+        vdot = vdot - s["drag_v"]
+    xdot = {"p": x["v"], "v": vdot, "q": quat_dot_5(x["q"], x["omega"]),
             "omega": ca.SX.zeros(3)}  # Omega_d does not depend on Omega; its rate is unused
     estdot = {"theta1": s["theta1_dot"], "theta2": ca.SX.zeros(3), "theta3": ca.SX.zeros(3)}
     refdot = {"r": ref["r_d1"], "r_d1": ref["r_d2"], "r_d2": ref["r_d3"], "r_d3": ref["r_d4"],
@@ -362,10 +410,11 @@ def Omega_d_dot_65(x_flat, est_flat, ref_flat, x, est, ref, s):
     return f_Od, g_Od, dOd, theta_a
 
 
-def build_chain(n, heading=True):
+def build_chain(n, heading=True, drag=False):
     """The whole chain on fresh symbols. Returns (inputs, signals, outputs dict).
     heading=False: the paper's chain as printed (the heading extension off; the reference's
-    psi fields are inputs nothing reads).
+    psi fields are inputs nothing reads). drag=True: the drag extension (structural: the
+    derived struct gains D and gamma_q D^T, params.derived_layout(True)).
 
     Two equivalent evaluations of what (65) feeds into (68)-(69) are built:
       - explicit: f_Od and g_Od formed, then f_Od + g_Od theta2_hat and g_Od^T I_b Omega~
@@ -373,14 +422,15 @@ def build_chain(n, heading=True):
       - step: Omega_d' along the design model with theta_a := theta2_hat (one forward sweep,
         exactly f_Od + g_Od theta2_hat since Omega_d' is affine in theta_a, which
         Omega_d_dot_65 checks), and g_Od^T w as one reverse sweep of Omega_d w.r.t. v
-        (g_Od = dOmega_d/dv: theta_a enters the design model only through v' = mu + theta_a).
+        (g_Od = dOmega_d/dv: theta_a enters the design model only through v' = mu + theta_a,
+        - D v under the drag extension).
     The outputs use the step form; a test checks both forms agree.
     """
     x_flat, x = STATE.sym("x")
     est_flat, est = ESTIMATES.sym("est")
     ref_flat, ref = REFERENCE.sym("ref")
-    par_flat, P = DERIVED.sym("par")
-    s = virtual_controls(x, est, ref, P, n, heading)
+    par_flat, P = derived_layout(drag).sym("par")
+    s = virtual_controls(x, est, ref, P, n, heading, drag)
     f_Od, g_Od, dOd, theta_a = Omega_d_dot_65(x_flat, est_flat, ref_flat, x, est, ref, s)
     s.update(f_Od=f_Od, g_Od=g_Od, Omega_d_dot=dOd, theta_a=theta_a)
     s["Omega_tilde"] = x["omega"] - s["Omega_d"]  # (11)

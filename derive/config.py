@@ -7,8 +7,11 @@ a boolean is not a number) or wrongly shaped value raises ConfigError naming the
 are the actuator limits in [vehicle] (thrust_min, thrust_max, torque_max, the sub-table
 [vehicle.motors]; an extension beyond the paper, see derive/actuators.py) and the section
 [runtime] (dt_max, s: the largest step the C runtime accepts; rate_hz and delay: the loop the
-gain analysis and the simulators model, verify/gains/sampled.py). The physical requirements (signs,
-SPD, (59), ...) are checked by vtolgen/validation.py, the rules of the C runtime.
+gain analysis and the simulators model, verify/gains/sampled.py), and [vehicle] drag (the drag
+extension beyond the paper, derive/chain.py: D in 1/s, world frame, as 3 diagonal entries or a
+3x3 matrix; structural: a config with it needs a drag build, `vtolgen generate --config F
+--out DIR`). The physical requirements (signs, SPD, (59), D positive semi-definite, ...) are
+checked by vtolgen/validation.py, the rules of the C runtime.
 """
 import math
 import tomllib
@@ -18,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from .actuators import LimitsError, MotorModel
-from .params import CONFIG
+from .params import CONFIG, config_layout
 
 
 class ConfigError(ValueError):
@@ -41,7 +44,9 @@ SCHEMA = {
 # Optional keys (extension: actuator limits, derive/actuators.py) and optional sections.
 OPTIONAL = {
     "vehicle": {"thrust_min": ((), "real"), "thrust_max": ((), "real"),
-                "torque_max": ((3,), "real")},
+                "torque_max": ((3,), "real"),
+                # drag extension: 3 diagonal entries or a 3x3 matrix (shape None: either)
+                "drag": (None, "real")},
     "vehicle.motors": {"count": ((), "int"), "layout": ((), "str"), "arm_length": ((), "real"),
                        "max_thrust": ((), "real"), "yaw_moment_coefficient": ((), "real"),
                        "time_constant": ((), "real")},
@@ -69,20 +74,44 @@ class Config:
     limits: dict = field(default_factory=dict)     # explicit [vehicle] limits given (N, N m)
     motors: object = None                          # derive.actuators.MotorModel or None
     runtime: dict = field(default_factory=dict)    # [runtime] keys given (dt_max, s)
+    drag: object = None                            # drag extension: D (3x3, 1/s) or None
 
     def vector(self):
         """The CONFIG layout as a flat float64 vector (row-major matrices)."""
         return CONFIG.pack(self.values)
 
+    def generated_vector(self):
+        """The config struct of the generated code this config needs (vtolgen_config): the
+        CONFIG layout, followed by D under the drag extension (params.config_layout)."""
+        if self.drag is None:
+            return self.vector()
+        return config_layout(True).pack({**self.values, "drag": self.drag})
+
     def replace(self, **changes):
-        """A copy with some CONFIG fields changed (for tests and tuning)."""
+        """A copy with some CONFIG fields changed (for tests and tuning); drag=D (3 diagonal
+        entries or 3x3, 1/s) or drag=None sets the drag extension's D."""
         values = dict(self.values)
+        drag = self.drag
+        if "drag" in changes:
+            d = changes.pop("drag")
+            drag = None if d is None else drag_matrix(d)
         for k, v in changes.items():
             if k not in values:
                 raise ConfigError(f"unknown config field {k!r}")
             values[k] = np.asarray(v, dtype=float) if np.ndim(v) else float(v)
         return Config(self.path, values, self.n, dict(self.bounds), dict(self.plant), self.raw,
-                      dict(self.limits), self.motors, dict(self.runtime))
+                      dict(self.limits), self.motors, dict(self.runtime), drag)
+
+
+def drag_matrix(d):
+    """The drag extension's D as a 3x3 float array from 3 diagonal entries or a 3x3 matrix
+    (shape only: positive semi-definiteness is vtolgen/validation.py's)."""
+    a = np.asarray(d, dtype=float)
+    if a.shape == (3,):
+        return np.diag(a)
+    if a.shape == (3, 3):
+        return a.copy()
+    raise ConfigError(f"drag: expected 3 diagonal entries or a 3x3 matrix, got shape {a.shape}")
 
 
 def _type_name(value):
@@ -135,6 +164,16 @@ def _check(section, key, value, shape, kind, path="<config>"):
             raise ConfigError(f"{name}: expected a non-negative integer, got "
                               f"{_type_name(value)} {value!r}")
         return value
+    if shape is None:  # the drag extension's D: 3 numbers (the diagonal) or a 3x3 matrix
+        is_matrix = isinstance(value, list) and len(value) == 3 and \
+            all(isinstance(row, list) for row in value)
+        try:
+            return drag_matrix(_check(section, key, value, (3, 3) if is_matrix else (3,), kind,
+                                      path))
+        except ConfigError as e:
+            got = str(e).split(", got ", 1)[-1]
+            raise ConfigError(f"{path}: {section}.{key}: expected 3 numbers (the diagonal of D, "
+                              f"1/s) or a 3x3 matrix of numbers, got {got}") from None
     expected = ("a number" if not shape else
                 f"{shape[0]} numbers" if len(shape) == 1 else
                 f"a {shape[0]}x{shape[1]} matrix of numbers (a list of {shape[0]} rows)")
@@ -166,9 +205,11 @@ def parse(data, path="<config>"):
             out[(section, key)] = _check(section, key, table[key], shape, kind, path)
     values = {k: out[(sec, k)] for k, sec in CONFIG_KEYS.items()}
     limits, motors, runtime = _optional(data, path)
+    drag = limits.pop("drag", None)   # the drag extension's D, not an actuator limit
     cfg = Config(str(path), values, out[("projection", "n")],
                  {k: out[("bounds", k)] for k in SCHEMA["bounds"]},
-                 {k: out[("plant", k)] for k in SCHEMA["plant"]}, data, limits, motors, runtime)
+                 {k: out[("plant", k)] for k in SCHEMA["plant"]}, data, limits, motors, runtime,
+                 drag)
     # the limits against the vehicle (hover inside the range) are a physical requirement,
     # checked with the runtime's rules and status codes by vtolgen/validation.py
     return cfg

@@ -4,7 +4,9 @@
 controller step reads. `derived_constants` maps one to the other; it depends on parameters only,
 so the runtime evaluates it once at init (or after a parameter change), not every step.
 The projection order n is structural (it sets the polynomial degree of eta1), so it is fixed
-at generation time and recorded in the manifest.
+at generation time and recorded in the manifest. So is the drag extension (beyond the paper,
+derive/chain.py): a drag build's config and derived structs carry D after the paper's fields
+(config_layout(True), derived_layout(True)); without it they are the paper's, unchanged.
 """
 import casadi as ca
 
@@ -89,3 +91,35 @@ def derived_constants(c, n):
         "delta3_sq": c["delta_b"] ** 2, "k_alpha3": k_alpha_24(c["delta_b"], eps, n),
         "delta_alpha_sq": c["delta_alpha"] ** 2,
     }
+
+
+# --- drag extension (beyond the paper; derive/chain.py) ------------------------------------
+# A known linear drag in the design model, v' = mu + theta_a - D v. Structural: only a drag
+# build has these fields (after the paper's), so the default structs are the paper's.
+DRAG_CONFIG_FIELD = Field("drag", M3, "extension: D, 1/s, world frame (NED), positive "
+                                      "semi-definite: the known linear drag v' = ... - D v")
+CONFIG_DRAG = Layout("config", CONFIG.fields + [DRAG_CONFIG_FIELD], CONFIG.doc + "; the drag "
+                     "extension's D")
+DERIVED_DRAG = Layout("derived", DERIVED.fields + [
+    Field("drag", M3, "extension: D, 1/s, of the design model v' = mu + theta_a - D v"),
+    Field("gamma_q_drag_T", M3, "extension: gamma_q D^T, in tau2 (50) and h_beta1 (52)"),
+], DERIVED.doc + "; the drag extension's D")
+
+
+def config_layout(drag=False):
+    """The config struct of a build: CONFIG, or CONFIG_DRAG with the drag extension."""
+    return CONFIG_DRAG if drag else CONFIG
+
+
+def derived_layout(drag=False):
+    """The derived struct of a build: DERIVED, or DERIVED_DRAG with the drag extension."""
+    return DERIVED_DRAG if drag else DERIVED
+
+
+def derived_constants_build(c, n, drag=False):
+    """derived_constants plus, with the drag extension, D and gamma_q D^T."""
+    d = derived_constants(c, n)
+    if drag:
+        d["drag"] = c["drag"]
+        d["gamma_q_drag_T"] = c["gamma_q"] * c["drag"].T
+    return d

@@ -199,6 +199,31 @@ static unsigned apply_limits(const vtolgen_rt_params *prm, vtolgen_outputs *out)
   return mask;
 }
 
+#ifdef VTOLGEN_EXTENSION_DRAG
+/* Drag extension (a drag build of generated/; derive/chain.py): D of the design model
+ * v' = mu + theta_a - D v finite, and every principal minor of S = (D + D^T) / 2 >= 0 (S
+ * positive semi-definite), no tolerance (vtolgen/validation.py drag_psd, the same order). */
+static int drag_positive_semidefinite(const vtolgen_real D[3][3])
+{
+  vtolgen_real s[3][3], m01, m02, m12, det;
+  int i, j;
+  for (i = 0; i < 3; ++i)
+    for (j = 0; j < 3; ++j) {
+      if (!isfinite(D[i][j])) return 0;
+    }
+  for (i = 0; i < 3; ++i)
+    for (j = 0; j < 3; ++j) s[i][j] = VTOLGEN_R(0.5) * (D[i][j] + D[j][i]);
+  if (!(s[0][0] >= ZERO && s[1][1] >= ZERO && s[2][2] >= ZERO)) return 0;
+  m01 = s[0][0] * s[1][1] - s[0][1] * s[0][1];
+  m02 = s[0][0] * s[2][2] - s[0][2] * s[0][2];
+  m12 = s[1][1] * s[2][2] - s[1][2] * s[1][2];
+  if (!(m01 >= ZERO && m02 >= ZERO && m12 >= ZERO)) return 0;
+  det = s[0][0] * m12 - s[0][1] * (s[0][1] * s[2][2] - s[1][2] * s[0][2])
+        + s[0][2] * (s[0][1] * s[1][2] - s[1][1] * s[0][2]);
+  return isfinite(det) && det >= ZERO;
+}
+#endif
+
 /* Every requirement of the paper, in the order of the status codes; derives par and (59). */
 static vtolgen_rt_status validate(const vtolgen_rt_params *prm, vtolgen_derived *par,
                                   vtolgen_real *mu_d3_bar)
@@ -223,6 +248,10 @@ static vtolgen_rt_status validate(const vtolgen_rt_params *prm, vtolgen_derived 
   if (!finite_positive(c->delta_alpha)) return VTOLGEN_RT_ERR_DELTA_ALPHA;
   if (!finite_positive(prm->delta_r)) return VTOLGEN_RT_ERR_DELTA_R;
   if (!finite_positive(prm->delta_rz) || !(prm->delta_rz < c->gravity)) return VTOLGEN_RT_ERR_DELTA_RZ;
+#ifdef VTOLGEN_EXTENSION_DRAG
+  /* before the derivation: a non-finite D would otherwise be reported as ERR_DERIVED */
+  if (!drag_positive_semidefinite(c->drag)) return VTOLGEN_RT_ERR_DRAG;
+#endif
   vtolgen_derive(c, par);
   *mu_d3_bar = mu_d3_bar_of(prm, par);
   if (!(*mu_d3_bar < c->gravity)) return VTOLGEN_RT_ERR_MU_D3_BAR;
@@ -526,6 +555,7 @@ const char *vtolgen_rt_status_name(vtolgen_rt_status status)
   case VTOLGEN_RT_ERR_DERIVED: return "ERR_DERIVED";
   case VTOLGEN_RT_ERR_THRUST_LIMITS: return "ERR_THRUST_LIMITS";
   case VTOLGEN_RT_ERR_TORQUE_LIMITS: return "ERR_TORQUE_LIMITS";
+  case VTOLGEN_RT_ERR_DRAG: return "ERR_DRAG";
   case VTOLGEN_RT_ERR_NOT_INITIALIZED: return "ERR_NOT_INITIALIZED";
   case VTOLGEN_RT_ERR_DT: return "ERR_DT";
   case VTOLGEN_RT_ERR_STATE: return "ERR_STATE";

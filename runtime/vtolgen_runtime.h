@@ -228,6 +228,16 @@
  *   noise below that band can make it chatter; a larger delta_h tolerates more noise and
  *   allows a longer turn (up to 360 deg as delta_h -> 1). h starts at +1 (init) and is kept
  *   on an error status. The paper's law is delta_h = VTOLGEN_RT_DELTA_H_PAPER (h = +1).
+ *
+ * ------------------------------------------------------------------------------------------
+ * 10. Drag extension (beyond the paper; structural; docs/drag-extension.md)
+ *
+ *   Only in a drag build (`vtolgen generate --config F --out DIR` for a config with
+ *   [vehicle] drag; its vtolgen_generated.h defines VTOLGEN_EXTENSION_DRAG): the design model
+ *   is v' = mu + theta_a - D v, D = vtolgen_config.drag (1/s, NED, row-major), and the law
+ *   cancels the known drag (mu_d (35) + D v, with the tuning function and Omega_d' derived for
+ *   it). init checks D finite with D + D^T positive semi-definite (ERR_DRAG). The committed
+ *   generated/ has no drag: vtolgen_config is the paper's and this section does not apply.
  */
 #ifndef VTOLGEN_RUNTIME_H
 #define VTOLGEN_RUNTIME_H
@@ -311,6 +321,7 @@ typedef enum {
   VTOLGEN_RT_ERR_THRUST_LIMITS = 32,    /* extension: 0 <= thrust_min < m g < thrust_max (or
                                          * thrust_max 0 / +Inf: off), not NaN */
   VTOLGEN_RT_ERR_TORQUE_LIMITS = 33,    /* extension: torque_max[i] >= 0 (0 / +Inf: off), not NaN */
+  VTOLGEN_RT_ERR_DRAG = 34,             /* extension: the drag D finite, D + D^T positive semi-definite (principal minors >= 0) */
   /* step */
   VTOLGEN_RT_ERR_NOT_INITIALIZED = 40,
   VTOLGEN_RT_ERR_DT = 41,

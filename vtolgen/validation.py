@@ -62,6 +62,8 @@ STATUS = {
     "ERR_THRUST_LIMITS": (32, "extension: 0 <= thrust_min < m g < thrust_max (or thrust_max 0 / "
                               "+Inf: off), not NaN"),
     "ERR_TORQUE_LIMITS": (33, "extension: torque_max[i] >= 0 (0 / +Inf: off), not NaN"),
+    "ERR_DRAG": (34, "extension: the drag D finite, D + D^T positive semi-definite "
+                     "(principal minors >= 0)"),
     "ERR_NOT_INITIALIZED": (40, "init never succeeded on this object"),
     "ERR_DT": (41, "dt not finite, dt <= 0 or dt > dt_max"),
     "ERR_STATE": (42, "a state component non-finite or |x| > VTOLGEN_RT_INPUT_MAX"),
@@ -229,6 +231,8 @@ def check_config(cfg, precision="double", dt_max=None, where=None):
             bad = f"{field} = {_show(v)}, g = {_show(g)}"
         if bad:
             raise ValidationError(status, bad, w)
+    if getattr(cfg, "drag", None) is not None:   # extension; C: before the derivation
+        check_drag(cfg.drag, dtype, f"{path}: vehicle.drag" if path else "vehicle.drag")
     g = held["gravity"]
     mu3 = mu_d3_bar_59(held, held["delta_rz"], dtype)
     if not mu3 < g:
@@ -256,6 +260,35 @@ def check_config(cfg, precision="double", dt_max=None, where=None):
                               f"{path}: projection.delta_alpha" if path else None)
     _check_limits(cfg, path)
     return cfg
+
+
+def drag_psd(D, dtype=np.float64):
+    """runtime/vtolgen_runtime.c drag_positive_semidefinite, in `dtype`: every entry finite and
+    every principal minor of S = (D + D^T) / 2 >= 0 (S positive semi-definite), no tolerance."""
+    D = np.asarray(D, dtype=dtype)
+    if not np.all(np.isfinite(D)):
+        return False
+    h = dtype(0.5)
+    s = [[h * (D[i, j] + D[j, i]) for j in range(3)] for i in range(3)]
+    if not (s[0][0] >= 0 and s[1][1] >= 0 and s[2][2] >= 0):
+        return False
+    m01 = s[0][0] * s[1][1] - s[0][1] * s[0][1]
+    m02 = s[0][0] * s[2][2] - s[0][2] * s[0][2]
+    m12 = s[1][1] * s[2][2] - s[1][2] * s[1][2]
+    if not (m01 >= 0 and m02 >= 0 and m12 >= 0):
+        return False
+    det = (s[0][0] * m12 - s[0][1] * (s[0][1] * s[2][2] - s[1][2] * s[0][2])
+           + s[0][2] * (s[0][1] * s[1][2] - s[1][1] * s[0][2]))
+    return bool(np.isfinite(det) and det >= 0)
+
+
+def check_drag(D, dtype=np.float64, where="vehicle.drag"):
+    """The drag extension's D (derive/chain.py): ERR_DRAG unless drag_psd (C: vtolgen_rt_init
+    of a drag build)."""
+    v, overflow = _in_precision(D, dtype)
+    if overflow or not drag_psd(v, dtype):
+        raise ValidationError("ERR_DRAG", f"drag = {_show(D)}" + (" overflows" if overflow else ""),
+                              where)
 
 
 def _check_limits(cfg, path):
@@ -328,8 +361,10 @@ def generate_hint(cfg_path):
 
 def check_generated(cfg, generated_dir, user="vtolgen"):
     """Refuse a config the generated code in `generated_dir` cannot run: another projection
-    order n, or code generated from another version of derive/. Returns the manifest. `user`
-    (who needs the code) is for the caller's message; the text says what to run."""
+    order n, the drag extension on one side only (structural: a config with [vehicle] drag
+    needs a drag build, a drag build a config with D), or code generated from another version
+    of derive/. Returns the manifest. `user` (who needs the code) is for the caller's message;
+    the text says what to run."""
     from vtolgen.derive.generate import derivation_hash
     gdir = Path(generated_dir)
     mpath = gdir / "manifest.json"
@@ -344,6 +379,13 @@ def check_generated(cfg, generated_dir, user="vtolgen"):
             f"{cfg.path}: projection.n = {cfg.n}, but {gdir} was generated for "
             f"n = {man.get('projection_n')} (n is structural: it sets the degree of eta1 (25)); "
             f"{generate_hint(cfg.path)}")
+    want, have = getattr(cfg, "drag", None) is not None, bool(man.get("extensions", {}).get("drag"))
+    if want != have:
+        raise GenerationMismatch(
+            f"{cfg.path}: " + ("vehicle.drag is set (the drag extension)" if want else
+                               "no vehicle.drag") + f", but {gdir} was generated "
+            + ("without" if want else "with") + " the drag extension (structural: it changes the "
+            f"design model and the config struct); {generate_hint(cfg.path)}")
     if man.get("derivation_sha256") != derivation_hash():
         raise GenerationMismatch(
             f"{gdir} was generated from another version of derive/ (derivation hash "

@@ -748,7 +748,7 @@ static void test_status_names(tio_counts *c)
   for (i = 0; i < n; ++i)
     for (j = i + 1; j < n; ++j)
       ok &= strcmp(vtolgen_rt_status_name((vtolgen_rt_status)codes[i]), vtolgen_rt_status_name((vtolgen_rt_status)codes[j])) != 0;
-  tio_check(c, n == 35, "status_names", "every code has a name");
+  tio_check(c, n == 36, "status_names", "every code has a name");
   tio_check(c, ok, "status_names", "all distinct");
   tio_check(c, strcmp(vtolgen_rt_status_name((vtolgen_rt_status)999), "UNKNOWN") == 0, "status_names", "unknown");
 }

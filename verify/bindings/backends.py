@@ -14,7 +14,7 @@ from vtolgen import validation
 from vtolgen.paths import GENERATED
 from vtolgen.derive import chain
 from vtolgen.derive.generate import build_functions
-from vtolgen.derive.params import CONFIG, DERIVED
+from vtolgen.derive.params import derived_layout
 
 from vtolgen.verify.bindings.cbuild import generated_sources, shared_library
 
@@ -26,9 +26,10 @@ SINGULAR_TOL = validation.SINGULAR_TOL["double"]
 
 
 @functools.lru_cache(maxsize=4)
-def casadi_functions(n):
-    """(params: config -> params, controller: x, est, ref, params -> flat OUTPUTS)."""
-    derived_fn, ctrl_fn, sig_fn = build_functions(n)
+def casadi_functions(n, drag=False):
+    """(params: config -> params, controller: x, est, ref, params -> flat OUTPUTS); drag: the
+    drag extension's build (its config input is Config.generated_vector())."""
+    derived_fn, ctrl_fn, sig_fn = build_functions(n, drag=drag)
     x, est, ref, par = (ca.SX.sym(k, ctrl_fn.fn.size1_in(i))
                         for i, k in enumerate(("x", "est", "ref", "par")))
     step = chain.STEP_OUTPUTS.unflatten_sx(ctrl_fn.fn(x, est, ref, par))
@@ -41,8 +42,8 @@ class CasadiBackend:
     name = "casadi"
 
     def __init__(self, cfg):
-        self.derived_fn, self.ctrl_fn = casadi_functions(cfg.n)
-        self.par = np.asarray(self.derived_fn(cfg.vector())).reshape(-1)
+        self.derived_fn, self.ctrl_fn = casadi_functions(cfg.n, cfg.drag is not None)
+        self.par = np.asarray(self.derived_fn(cfg.generated_vector())).reshape(-1)
 
     def evaluate(self, x, est, ref):
         return np.asarray(self.ctrl_fn(x, est, ref, self.par)).reshape(-1)
@@ -60,7 +61,8 @@ class CBackend:
 
     def __init__(self, cfg, precision="double", generated=None):
         gdir = Path(generated or GENERATED)
-        validation.check_generated(cfg, gdir, "the c backend")
+        man = validation.check_generated(cfg, gdir, "the c backend")
+        drag = bool(man.get("extensions", {}).get("drag"))
         self.precision = precision
         self.dtype = np.float32 if precision == "float" else np.float64
         self.lib = ctypes.CDLL(str(shared_library(generated_sources(gdir), precision,
@@ -71,8 +73,8 @@ class CBackend:
             getattr(self.lib, name).restype = None
         self.lib.vtolgen_derive.argtypes = [ptr] * 2
         self.lib.vtolgen_derive.restype = None
-        self.par = np.zeros(DERIVED.size, self.dtype)
-        self.lib.vtolgen_derive(np.ascontiguousarray(cfg.vector(), self.dtype), self.par)
+        self.par = np.zeros(derived_layout(drag).size, self.dtype)
+        self.lib.vtolgen_derive(np.ascontiguousarray(cfg.generated_vector(), self.dtype), self.par)
         self.out = np.zeros(chain.STEP_OUTPUTS.size, self.dtype)
         self.sig = np.zeros(chain.SIGNALS.size, self.dtype)
 

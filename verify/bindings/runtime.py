@@ -48,8 +48,14 @@ DELTA_H_DEFAULT = 0.2  # VTOLGEN_RT_DELTA_H_DEFAULT: hysteresis of the hemispher
 DELTA_H_PAPER = 1.0    # VTOLGEN_RT_DELTA_H_PAPER: the paper's law, h = +1
 CLIP_SHRINK_EPS = 8  # rho_i = (delta_i + eps_alpha)(1 - 8 eps), as VTOLGEN_RT_CLIP_SHRINK
 # VTOLGEN_RT_PARAMS_SIZE: cfg, delta_r, delta_rz, dt_max, then the actuator limits (extension):
-# thrust_min, thrust_max, torque_max[3]
+# thrust_min, thrust_max, torque_max[3] (of the default build; a drag build's cfg has D as well:
+# rt_params_size)
 RT_PARAMS_SIZE = CONFIG.size + 8
+
+
+def rt_params_size(cfg):
+    """VTOLGEN_RT_PARAMS_SIZE of the build cfg needs (the drag extension's cfg carries D)."""
+    return cfg.generated_vector().size + 8
 ENU_STATE_SIZE = 13  # vtolgen_state_enu_flu: p, v, q (x, y, z, w), omega
 # The C struct vtolgen_outputs (what one step computes; the (65) split f/g_Omega_d is a separate
 # generated function). Older derive/ had a single OUTPUTS layout.
@@ -88,7 +94,7 @@ def rt_params_vector(cfg, dt_max):
         enc = lambda v: 0.0 if math.isinf(v) else float(v)
         limits = [float(lim.get("thrust_min", 0.0)), enc(lim.get("thrust_max", math.inf))] + \
             [enc(t) for t in lim.get("torque_max", (math.inf,) * 3)]
-    return np.concatenate([cfg.vector(), [cfg.bounds["delta_r"], cfg.bounds["delta_rz"],
+    return np.concatenate([cfg.generated_vector(), [cfg.bounds["delta_r"], cfg.bounds["delta_rz"],
                                           float(dt_max)], limits])
 
 
@@ -150,7 +156,7 @@ class Runtime:
         self._obj = ctypes.create_string_buffer(self.lib.vtolgen_rt_sizeof())
         self._out = np.zeros(STEP_OUTPUTS.size, self.dtype)
         self._est = np.zeros(chain.ESTIMATES.size, self.dtype)
-        self.params = self._c(rt_params_vector(cfg, dt_max), RT_PARAMS_SIZE)
+        self.params = self._c(rt_params_vector(cfg, dt_max), rt_params_size(cfg))
         st = self.lib.vtolgen_rt_init(self._obj, self.params)
         if st != 0:
             raise RuntimeInitError(self.status_name(st), cfg.path)
@@ -185,7 +191,7 @@ class Runtime:
     def set_params(self, cfg, dt_max=0.1):
         """Re-tune in flight (vtolgen_rt_set_params): returns the status name; on an error
         the previous parameters stay in force."""
-        prm = self._c(rt_params_vector(cfg, dt_max), RT_PARAMS_SIZE)
+        prm = self._c(rt_params_vector(cfg, dt_max), rt_params_size(cfg))
         st = self.status_name(self.lib.vtolgen_rt_set_params(self._obj, prm))
         if st == STATUS_OK:
             self.cfg, self.params = cfg, prm

@@ -10,10 +10,11 @@ from vtolgen.derive import generate
 
 
 def add_arguments(p):
-    p.epilog = ("the generated code depends on the config only through projection.n (gains, "
-                "vehicle and\nprojection constants are runtime inputs). Use --out DIR for "
-                "another n, then pass\n--generated DIR to `vtolgen eval`, `vtolgen sim` or "
-                "`vtolgen bench`.\n"
+    p.epilog = ("the generated code depends on the config only through projection.n and "
+                "whether it sets\nvehicle.drag (the drag extension; gains, vehicle and projection "
+                "constants, D included,\nare runtime inputs). Use --out DIR for another n or a "
+                "drag build (never the committed\ngenerated/), then pass --generated DIR to "
+                "`vtolgen eval`, `vtolgen sim` or `vtolgen bench`.\n"
                 "exit status: 0 written (or up to date with --check); 1 --check found a "
                 "difference;\n2 a bad config.")
     p.add_argument("--config", default=str(DEFAULT_CONFIG), metavar="FILE",
@@ -44,11 +45,19 @@ def run(args):
     try:
         cfg = config_mod.load(args.config)
         validation.check_projection_n(cfg.n, f"{cfg.path}: projection.n")
+        drag = cfg.drag is not None   # the drag extension (structural)
+        if drag:
+            validation.check_drag(cfg.drag, where=f"{cfg.path}: vehicle.drag")
     except (config_mod.ConfigError, validation.ValidationError) as e:
         print(f"vtolgen generate: {e}", file=sys.stderr)
         return 2
+    if drag and Path(args.out).resolve() == Path(GENERATED).resolve():
+        print(f"vtolgen generate: {cfg.path} sets vehicle.drag (the drag extension, structural); "
+              f"the committed generated/ is the build without it: pass --out DIR, then "
+              f"--generated DIR to the commands that run the C", file=sys.stderr)
+        return 2
     if args.check:
-        d = diff_against(args.out, generate.render(cfg.n))
+        d = diff_against(args.out, generate.render(cfg.n, drag=drag))
         if d:
             sys.stdout.write(d[:20000])
             print(f"\n{args.out} differs from a fresh generation: run `vtolgen generate --config "
@@ -57,6 +66,7 @@ def run(args):
             return 1
         print(f"{args.out} is up to date")
         return 0
-    files = generate.write(args.out, cfg.n)
-    print(f"wrote {len(files)} files to {args.out} (projection n = {cfg.n})")
+    files = generate.write(args.out, cfg.n, drag=drag)
+    print(f"wrote {len(files)} files to {args.out} (projection n = {cfg.n}"
+          + (", drag extension" if drag else "") + ")")
     return 0

@@ -387,7 +387,7 @@ static int known_status(int st) { return strcmp(vtolgen_rt_status_name(st), "UNK
 
 static int is_param_status(int st)
 {
-  return st >= VTOLGEN_RT_ERR_MASS && st <= VTOLGEN_RT_ERR_TORQUE_LIMITS;
+  return st >= VTOLGEN_RT_ERR_MASS && st <= VTOLGEN_RT_ERR_DRAG;
 }
 
 /* I3: the fallback output of section 5, built from its definition. */

@@ -1,0 +1,464 @@
+"""The drag extension of derive/chain.py (not in the paper; structural, build_chain(n, drag=True)):
+the design model v' = mu + theta_a - D v, checked by computation as the heading extension is:
+the flag off is today's chain (the committed generated/ byte for byte, no drag anywhere in it),
+D = 0 in a drag build against the default build, the error dynamics (36)-(37) unchanged and
+g_mu_d = D - K_v phi(v~), the Lyapunov identities (57) and the exact V2' of (66)-(70) along the
+drag model, Omega_d' affine in theta_a with g_Od = dOmega_d/dv, AD against finite differences of
+a trajectory of the drag model, and the generated drag C against CasADi (double, float)."""
+import json
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from vtolgen.derive import chain, generate
+from vtolgen.derive.params import config_layout, derived_layout
+from vtolgen.derive.so3 import S, Z_HAT, quat_dot_5
+from vtolgen.paths import GENERATED
+from vtolgen.verify.bindings.random_cases import random_cases
+
+# a drag that is not diagonal, not symmetric (the identities hold for any constant D; the
+# validation asks for D + D^T positive semi-definite, which this one is)
+D_TEST = np.array([[0.45, 0.08, 0.0], [-0.05, 0.40, 0.03], [0.02, 0.0, 0.87]])
+
+
+@pytest.fixture(scope="module")
+def dcfg(cfg):
+    return cfg.replace(drag=D_TEST)
+
+
+@pytest.fixture(scope="module")
+def drag_cases(cfg):
+    """Cases with a heading (the drag and the heading extension together) and without."""
+    return random_cases(cfg, 400, seed=31, heading=True) + random_cases(cfg, 200, seed=32)
+
+
+@pytest.fixture(scope="module")
+def sym(dcfg):
+    inputs, s, out = chain.build_chain(dcfg.n, drag=True)
+    derived_fn = generate.build_functions(dcfg.n, drag=True)[0].fn
+    par = np.asarray(derived_fn(dcfg.generated_vector())).reshape(-1)
+    return inputs, s, par
+
+
+def fn(sym, exprs, extra=()):
+    inputs, s, par = sym
+    args = [inputs[k][0] for k in ("x", "est", "ref", "par")]
+    f = ca.Function("f", args + list(extra), exprs)
+    return lambda x, est, ref, *more: [np.asarray(v) for v in f(x, est, ref, par, *more)]
+
+
+def _rates(inputs, s, theta_a):
+    x, est, ref = inputs["x"][1], inputs["est"][1], inputs["ref"][1]
+    return chain.design_model_rates(x, est, ref, s, theta_a)
+
+
+def _flat(xdot, estdot, refdot):
+    return [chain.STATE.flatten_sx(xdot), chain.ESTIMATES.flatten_sx(estdot),
+            chain.REFERENCE.flatten_sx(refdot)]
+
+
+def _flats(inputs):
+    return [inputs[k][0] for k in ("x", "est", "ref")]
+
+
+# --- the flag off ----------------------------------------------------------------------------
+
+def test_flag_off_is_todays_chain_and_the_committed_generated(cfg):
+    """Without the flag every generated file but the manifest is the committed generated/
+    byte for byte (the C and headers of before the extension: the default does not grow),
+    the manifest records drag = false, the structs have no drag field, and nothing of the
+    extension reaches the default build."""
+    files = generate.render(cfg.n)
+    for name, text in files.items():
+        if name != "manifest.json":
+            assert (GENERATED / name).read_text() == text, name
+    man = json.loads(files["manifest.json"])
+    assert man["extensions"]["drag"] is False
+    assert "VTOLGEN_EXTENSION_DRAG" not in files["vtolgen_generated.h"]
+    assert "drag" not in files["vtolgen_generated.h"]
+    for lay in man["layouts"]:
+        assert all("drag" not in f["name"] for f in lay["fields"])
+    _, s, _ = chain.build_chain(cfg.n)
+    assert "drag_v" not in s and "DT_PhiT_q" not in s
+    fd = generate.render(cfg.n, drag=True)
+    mand = json.loads(fd["manifest.json"])
+    assert mand["extensions"]["drag"] is True
+    assert "#define VTOLGEN_EXTENSION_DRAG 1" in fd["vtolgen_generated.h"]
+    sizes = {lay["name"]: lay["size"] for lay in mand["layouts"]}
+    assert sizes["config"] == config_layout().size + 9
+    assert sizes["derived"] == derived_layout().size + 18
+    print("SX instructions default / drag:",
+          [(f["name"], g["sx_instructions"], f["sx_instructions"])
+           for f, g in zip(mand["functions"], man["functions"])])
+
+
+def test_drag_zero_against_the_default_build(cfg, cases):
+    """A drag build with D = 0 against the default build at 1200 random states: every output
+    of both generated functions (CasADi) bit for bit (x + 0 = x: the drag terms add exact
+    zeros, and the paper's terms keep their order)."""
+    fd, f0 = generate.build_functions(cfg.n, drag=True), generate.build_functions(cfg.n)
+    z = cfg.replace(drag=np.zeros((3, 3)))
+    pd = np.asarray(fd[0].fn(z.generated_vector())).reshape(-1)
+    p0 = np.asarray(f0[0].fn(cfg.vector())).reshape(-1)
+    assert np.array_equal(pd[:p0.size], p0) and np.all(pd[p0.size:] == 0)
+    worst, differing, equal = 0.0, set(), 0
+    for x, est, ref in cases:
+        same = True
+        for k, lay in ((1, chain.STEP_OUTPUTS), (2, chain.SIGNALS)):
+            a = lay.unpack(np.asarray(fd[k].fn(x, est, ref, pd)).ravel())
+            b = lay.unpack(np.asarray(f0[k].fn(x, est, ref, p0)).ravel())
+            for name in a:
+                if not np.array_equal(a[name], b[name]):
+                    same = False
+                    differing.add(name)
+                    worst = max(worst, np.max(np.abs(np.asarray(a[name]) - b[name]))
+                                / np.max(np.abs(b[name])))
+        equal += same
+    print(f"D = 0 against the default build: {equal}/{len(cases)} states bit for bit, "
+          f"differing outputs {sorted(differing)}, worst norm-wise relative {worst:.3g}")
+    assert equal == len(cases) and not differing, (equal, differing, worst)
+
+
+# --- the construction ------------------------------------------------------------------------
+
+def test_error_dynamics_unchanged_and_g_mu_d(dcfg, sym, drag_cases):
+    """Along the drag model: v~' = f_v1 + theta1~ exactly as in (36)-(37) (the drag is
+    cancelled by mu_d + D v), and mu_d' is affine in theta_a with d mu_d'/d theta_a =
+    D - K_v phi(v~) (the paper's g_mu_d is -K_v phi(v~))."""
+    inputs, s, par = sym
+    est, P = inputs["est"][1], inputs["par"][1]
+    theta_a = ca.SX.sym("ta", 3)
+    rates = _flat(*_rates(inputs, s, theta_a))
+    v_tilde_dot = chain.time_derivative(s["v_tilde"], _flats(inputs), rates)
+    theta1_tilde = theta_a - est["theta1"] - P["k_theta"] * chain.z_29(s["v_tilde"])      # (28)
+    mu_d_dot = chain.time_derivative(s["mu_d"], _flats(inputs), rates)
+    assert ca.is_linear(mu_d_dot, theta_a)
+    g_mu_d = ca.jacobian(mu_d_dot, theta_a)
+    f = fn(sym, [v_tilde_dot - (s["f_v1"] + theta1_tilde), v_tilde_dot,
+                 g_mu_d - (P["drag"] - P["K_v"] * chain.phi_30(s["v_tilde"])), g_mu_d], [theta_a])
+    rng = np.random.default_rng(5)
+    for x, e, r in drag_cases:
+        d1, a1, d2, a2 = f(x, e, r, rng.normal(size=3))
+        assert np.max(np.abs(d1)) <= 1e-13 * max(1.0, np.max(np.abs(a1)))
+        assert np.max(np.abs(d2)) <= 1e-14 * max(1.0, np.max(np.abs(a2)))
+
+
+def _V1_terms(inputs, s, theta_a):
+    """V1 of (48) and the right-hand side of (57) in the paper's form (W1 (54), W2 (55)), with
+    Phi_psi of the heading extension (Phi when psi = 0)."""
+    x, est, P = inputs["x"][1], inputs["est"][1], inputs["par"][1]
+    v_tilde, p_tilde, q_tilde, Phi = s["v_tilde"], s["p_tilde"], s["q_tilde"], s["Phi_psi"]
+    k1 = (P["K_p"] @ P["Gamma_v"])[0, 0]
+    theta1_tilde = theta_a - est["theta1"] - P["k_theta"] * chain.z_29(v_tilde)              # (28)
+    V1 = (k1 * ca.sqrt(1 + ca.dot(p_tilde, p_tilde)) + 0.5 * ca.dot(v_tilde, P["Gamma_v"] @ v_tilde)
+          + 2 * P["gamma_q"] * (1 - s["Q_tilde"][0])
+          + ca.dot(theta1_tilde, theta1_tilde) / (2 * P["gamma_theta1"]))
+    ph_v = chain.phi_30(v_tilde)
+    W1 = P["k_v"] ** 2 * ph_v                                                               # (54)
+    W2 = (-2 * P["k_v"] * s["u_t"] * (ph_v @ s["R"].T @ S(s["q_bar"]))
+          - P["gamma_theta1"] * P["gamma_q"] * P["K_v"] * (ph_v @ Phi.T))                    # (55)
+    common = (-P["k_theta_over_gamma_theta1"] * ca.dot(theta1_tilde, ph_v @ theta1_tilde)
+              - P["k_v"] * ca.dot(v_tilde, P["Gamma_v"] @ chain.z_29(v_tilde))
+              - P["gamma_q"] * ca.dot(q_tilde, Phi @ (W1 @ chain.z_29(v_tilde)))
+              - P["gamma_q"] * ca.dot(q_tilde, (P["K_q"] + Phi @ W2) @ q_tilde)
+              - ca.dot(theta1_tilde, s["alpha1"]))
+    rhs57 = common + P["gamma_q"] * ca.dot(q_tilde, x["omega"] - s["Omega_d"])
+    return V1, rhs57, common
+
+
+def test_V1_dot_57_along_the_drag_model(sym, drag_cases):
+    """d/dt V1 (48) by AD along v' = mu + theta_a - D v equals (57) as printed (W1, W2 of the
+    paper): the drag terms of mu_d' are all cancelled by Omega_d (through h_beta1) or by the
+    tuning function tau2 (the theta1~ term)."""
+    inputs, s, par = sym
+    theta_a = ca.SX.sym("ta", 3)
+    V1, rhs, _ = _V1_terms(inputs, s, theta_a)
+    V1_dot = chain.time_derivative(V1, _flats(inputs), _flat(*_rates(inputs, s, theta_a)))
+    f = fn(sym, [V1_dot - rhs, V1_dot], [theta_a])
+    rng = np.random.default_rng(7)
+    worst = 0.0
+    for x, est, ref in drag_cases:
+        d, vd = f(x, est, ref, rng.normal(size=3))
+        worst = max(worst, abs(d.item()) / max(abs(vd.item()), 1.0))
+    print("(57) along the drag model: worst relative residual", worst)
+    assert worst <= 1e-10, worst
+
+
+def test_V1_dot_57_breaks_without_the_drag_terms(sym, drag_cases):
+    """The identity above is not vacuous: with mu_d's D v kept but tau2's and h_beta1's drag
+    terms left out (the paper's (50), (52) as printed), V1' along the drag model differs from
+    (57) by O(1)."""
+    inputs, s, par = sym
+    x, est, ref, P = (inputs[k][1] for k in ("x", "est", "ref", "par"))
+    # rebuild the tail of the chain without the two drag terms, same mu_d (with D v)
+    s2 = dict(s)
+    s2["tau2"] = chain.tau2_50(s["v_tilde"], s["f_v1"], s["PhiT_q"], P)
+    s2["theta1_dot"], s2["alpha1"] = chain.theta1_dot_51(est["theta1"], s2["tau2"], P,
+                                                          generate_n(par))
+    h = chain.h_beta1_52(ref, s["p_tilde"], s["v_tilde"], s2["alpha1"], P)
+    Phi_h = chain.beta_heading(s["gamma_Phi"] * (s["Psi"] @ h),
+                               chain.R_z_heading(*chain.Q_z_heading(ref["psi"])), ref["psi_d1"])
+    s2["Omega_d"] = chain.Omega_d_56(Phi_h, s["u_t"], s["q_bar"], s["R"], s["v_tilde"],
+                                     s["q_tilde"], P)
+    theta_a = ca.SX.sym("ta", 3)
+    V1, rhs, _ = _V1_terms(inputs, s2, theta_a)
+    V1_dot = chain.time_derivative(V1, _flats(inputs), _flat(*_rates(inputs, s2, theta_a)))
+    f = fn(sym, [V1_dot - rhs, V1_dot], [theta_a])
+    rng = np.random.default_rng(7)
+    worst = max(abs(f(x_, e_, r_, rng.normal(size=3))[0].item()) / max(
+        abs(f(x_, e_, r_, np.zeros(3))[1].item()), 1.0) for x_, e_, r_ in drag_cases[:100])
+    print("(57) without the drag terms of (50), (52): worst relative residual", worst)
+    assert worst > 1e-2, worst
+
+
+def generate_n(par):
+    from vtolgen.paths import DEFAULT_CONFIG
+    from vtolgen.derive import config as config_mod
+    return config_mod.load(DEFAULT_CONFIG).n
+
+
+def test_V2_dot_exact_along_the_drag_model(sym, drag_cases):
+    """d/dt V2 (66) along the full drag design model with (68)-(70) applied (I_b Omega' =
+    -S(Omega) I_b Omega + S(z) R theta_b + u) equals the exact V2' (the terms of (71) before the
+    bounds, plus the three projection terms)."""
+    inputs, s, par = sym
+    x, est, P = inputs["x"][1], inputs["est"][1], inputs["par"][1]
+    theta_a, theta_b = ca.SX.sym("ta", 3), ca.SX.sym("tb", 3)
+    V1, _, common = _V1_terms(inputs, s, theta_a)
+    Om_tilde = s["Omega_tilde"]
+    th2, th3 = theta_a - est["theta2"], theta_b - est["theta3"]
+    V2 = (V1 + 0.5 * ca.dot(Om_tilde, P["inertia"] @ Om_tilde)
+          + ca.dot(th2, th2) / (2 * P["gamma_theta2"]) + ca.dot(th3, th3) / (2 * P["gamma_theta3"]))
+    xdot, estdot, refdot = _rates(inputs, s, theta_a)
+    Om = x["omega"]
+    xdot = dict(xdot, omega=ca.solve(P["inertia"], -ca.cross(Om, P["inertia"] @ Om)
+                                     + S(Z_HAT) @ (s["R"] @ theta_b) + s["torque"]))      # (6)
+    estdot = dict(estdot, theta2=s["theta2_dot"], theta3=s["theta3_dot"])
+    V2_dot = chain.time_derivative(V2, _flats(inputs), _flat(xdot, estdot, refdot))
+    tau2 = -s["gT_Ib_Omega_tilde"]                                                           # (69)
+    tau3 = -(s["R"].T @ ca.cross(Z_HAT, Om_tilde))                                          # (70)
+    alpha2 = s["theta2_dot"] / P["gamma_theta2"] - tau2
+    alpha3 = s["theta3_dot"] / P["gamma_theta3"] - tau3
+    rhs = common - ca.dot(Om_tilde, P["K_w"] @ Om_tilde) - ca.dot(th2, alpha2) - ca.dot(th3, alpha3)
+    f = fn(sym, [V2_dot - rhs, V2_dot], [theta_a, theta_b])
+    rng = np.random.default_rng(8)
+    worst = 0.0
+    for x_v, est_v, ref_v in drag_cases:
+        d, vd = f(x_v, est_v, ref_v, rng.normal(size=3), rng.normal(size=3))
+        worst = max(worst, abs(d.item()) / max(abs(vd.item()), 1.0))
+    print("exact V2' along the drag model: worst relative residual", worst)
+    assert worst <= 1e-9, worst
+
+
+def test_omega_d_dot_affine_and_step_form_with_drag(sym, drag_cases):
+    """(65) along the drag model: Omega_d' affine in theta_a (build_chain raises otherwise:
+    checked again), g_Od = dOmega_d/dv (theta_a still enters only through v'), and the step
+    form (forward sweep with theta_a := theta2_hat, reverse sweep w.r.t. v) equals the
+    explicit split."""
+    inputs, s, par = sym
+    assert ca.is_linear(s["Omega_d_dot"], s["theta_a"])
+    jac = ca.jacobian(s["Omega_d"], inputs["x"][0])[:, 3:6]
+    f = fn(sym, [s["g_Od"] - jac, jac, s["torque"] - s["torque_explicit"], s["torque_explicit"],
+                 s["theta2_dot"] - s["theta2_dot_explicit"], s["theta2_dot_explicit"]])
+    for x, est, ref in drag_cases[:300]:
+        dg, j, dt, t, dth, th = f(x, est, ref)
+        assert np.max(np.abs(dg)) <= 1e-10 * np.max(np.abs(j))
+        assert np.max(np.abs(dt)) <= 1e-12 * max(1.0, np.max(np.abs(t)))
+        assert np.max(np.abs(dth)) <= 1e-12 * max(1.0, np.max(np.abs(th)))
+
+
+def test_omega_d_dot_matches_finite_differences_along_the_drag_model(dcfg, sym):
+    """A circle with a turning heading, the drag design model v' = mu + theta_a - D v
+    integrated by CVODES; a 6th-order central difference of Omega_d(t) against
+    f_Od + g_Od theta_a (AD), relative error <= 1e-6."""
+    inputs, s, par = sym
+    x_flat, est_flat, ref_flat, par_flat = (inputs[k][0] for k in ("x", "est", "ref", "par"))
+    t = ca.SX.sym("t")
+    w = 0.7
+    circle = lambda k: ca.vertcat(1.5 * w**k * ca.cos(w * t + k * np.pi / 2),
+                                  1.5 * w**k * ca.sin(w * t + k * np.pi / 2),
+                                  -1.0 if k == 0 else 0.0)
+    psi = 0.4 + 0.9 * t + 0.3 * ca.sin(1.7 * t)
+    ref_t = ca.vertcat(*[circle(k) for k in range(5)], psi, ca.jacobian(psi, t),
+                       ca.jacobian(ca.jacobian(psi, t), t))
+    omega_t = ca.vertcat(0.8 * ca.sin(1.3 * t), -0.5 * ca.cos(0.9 * t), 0.3)
+    theta_a = np.array([0.4, -0.3, 0.25])
+    y = ca.SX.sym("y", 13)
+    xs = ca.vertcat(y[0:10], omega_t)
+    ests = ca.vertcat(y[10:13], ca.SX.zeros(6))
+    sub = lambda e: ca.substitute(ca.substitute(ca.substitute(e, x_flat, xs), est_flat, ests),
+                                  ref_flat, ref_t)
+    rhs = ca.vertcat(xs[3:6], sub(s["mu"]) + theta_a - ca.DM(D_TEST) @ xs[3:6],
+                     quat_dot_5(xs[6:10], omega_t), sub(s["theta1_dot"]))
+    rhs = ca.substitute(rhs, par_flat, par)
+    om_d = ca.Function("om_d", [y, t], [ca.substitute(sub(s["Omega_d"]), par_flat, par)])
+    split = ca.Function("split", [y, t], [ca.substitute(sub(s["f_Od"] + s["g_Od"] @ theta_a),
+                                                         par_flat, par)])
+    h = 5e-4
+    ts = np.arange(0.0, 2.0 + 1e-12, h)
+    integ = ca.integrator("I", "cvodes", {"x": y, "t": t, "ode": rhs}, 0.0, ts,
+                          {"abstol": 1e-13, "reltol": 1e-13, "max_num_steps": 200000})
+    rng = np.random.default_rng(3)
+    q0 = rng.normal(size=4)
+    q0 /= np.linalg.norm(q0)
+    y0 = np.concatenate([[0.5, -0.3, -0.2], [0.2, 0.1, -0.4], q0, [0.1, -0.05, 0.08]])
+    Y = np.asarray(integ(x0=y0)["xf"])
+    Y = np.concatenate([y0[:, None], Y], axis=1) if Y.shape[1] == len(ts) - 1 else Y
+    # eta1 (25) is only C^1 for n = 1 where theta1_hat crosses its sphere: stencils across it
+    # are left out
+    d1 = dcfg.values["delta_a"] + dcfg.values["k_theta"]
+    side = np.sign(np.sum(Y[10:13] ** 2, axis=0) - d1 * d1)
+    worst, n = 0.0, 0
+    for k in range(3, len(ts) - 3, 7):
+        if len(set(side[k - 3:k + 4])) > 1:
+            continue
+        fd = sum(c * np.asarray(om_d(Y[:, k + j], ts[k + j]))
+                 for j, c in ((3, 1), (2, -9), (1, 45), (-1, -45), (-2, 9), (-3, -1))) / (60 * h)
+        ad = np.asarray(split(Y[:, k], ts[k]))
+        worst = max(worst, np.max(np.abs(fd - ad)) / np.max(np.abs(ad)))
+        n += 1
+    print("Omega_d' along the drag model, AD vs finite differences: worst relative error",
+          worst, n)
+    assert n >= 500 and worst <= 1e-6, worst
+
+
+# --- the generated drag C --------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def drag_dir(tmp_path_factory, cfg):
+    d = tmp_path_factory.mktemp("drag_gen")
+    generate.write(d, cfg.n, drag=True)
+    return d
+
+
+def test_generated_drag_c_equals_casadi(dcfg, drag_dir, drag_cases):
+    """The generated drag C (double) against the CasADi Function of the drag chain, and float
+    against double, every output (step and signals)."""
+    from vtolgen.verify.bindings import backends
+    ref = backends.make_backend(dcfg, "casadi")
+    worst = {"double": 0.0, "float": 0.0}
+    for prec in ("double", "float"):
+        c = backends.make_backend(dcfg, "c", prec, generated=drag_dir)
+        for x, est, r in drag_cases:
+            err = backends.fieldwise_rel_err(c.evaluate(x, est, r), ref.evaluate(x, est, r),
+                                             chain.OUTPUTS)
+            worst[prec] = max(worst[prec], max(err.values()))
+    print("generated drag C against CasADi: worst norm-wise relative error", worst)
+    assert worst["double"] <= 1e-12 and worst["float"] <= 1e-5, worst
+
+
+# --- validation and the front-ends -----------------------------------------------------------
+
+def _toml(cfg_path, line):
+    text = open(cfg_path).read()
+    return text.replace("[vehicle]", "[vehicle]\n" + line, 1)
+
+
+def test_config_drag_key_shapes_and_errors(tmp_path):
+    """[vehicle] drag: 3 diagonal entries or a 3x3 matrix (1/s); a wrong shape or type names
+    the key; not positive semi-definite is ERR_DRAG, in double and float."""
+    from vtolgen import validation
+    from vtolgen.derive import config as config_mod
+    from vtolgen.paths import DEFAULT_CONFIG
+    ok = {"[0.4, 0.4, 0.8]": np.diag([0.4, 0.4, 0.8]),
+          "[[0.4, 0.1, 0], [-0.1, 0.4, 0], [0, 0, 0.8]]":
+              np.array([[0.4, 0.1, 0], [-0.1, 0.4, 0], [0, 0, 0.8]])}
+    for i, (text, D) in enumerate(ok.items()):
+        f = tmp_path / f"ok{i}.toml"
+        f.write_text(_toml(DEFAULT_CONFIG, f"drag = {text}"))
+        c = validation.load_config(f)
+        assert np.array_equal(c.drag, D) and c.generated_vector().size == c.vector().size + 9
+        assert c.limits == config_mod.load(DEFAULT_CONFIG).limits
+    for text in ("[0.4, 0.4]", "[0.4, true, 0.8]", '"0.4"', "[[1, 0], [0, 1]]"):
+        f = tmp_path / "shape.toml"
+        f.write_text(_toml(DEFAULT_CONFIG, f"drag = {text}"))
+        with pytest.raises(config_mod.ConfigError, match=r"vehicle\.drag: expected 3 numbers "
+                           r"\(the diagonal of D, 1/s\) or a 3x3 matrix"):
+            config_mod.load(f)
+    for text in ("[-0.1, 0.4, 0.8]", "[[0.1, 1, 0], [1, 0.1, 0], [0, 0, 0.8]]", "[0.4, inf, 0.8]"):
+        f = tmp_path / "bad.toml"
+        f.write_text(_toml(DEFAULT_CONFIG, f"drag = {text}"))
+        for prec in ("double", "float"):
+            try:
+                validation.load_config(f, prec)
+            except config_mod.ConfigError as e:       # inf: not finite, the loader's error
+                assert "inf" in text and "vehicle.drag" in str(e)
+                continue
+            except validation.ValidationError as e:
+                assert e.status == "ERR_DRAG" and "vehicle.drag" in str(e), str(e)
+                continue
+            raise AssertionError(f"drag = {text} accepted")
+
+
+@pytest.mark.parametrize("precision", ["double", "float"])
+def test_c_runtime_init_checks_drag_as_python(dcfg, drag_dir, precision):
+    """vtolgen_rt_init of a drag build names ERR_DRAG for the D the Python validation refuses,
+    accepts the ones it accepts (same rule: principal minors of (D + D^T) / 2, no tolerance)."""
+    from vtolgen import validation
+    from vtolgen.verify.bindings.runtime import Runtime, RuntimeInitError
+    dtype = np.float32 if precision == "float" else np.float64
+    Ds = [D_TEST, np.zeros((3, 3)), np.diag([0.0, 0.3, 0.0]), np.diag([-1e-9, 0.4, 0.8]),
+          np.array([[0.1, 1.0, 0], [1.0, 0.1, 0], [0, 0, 0.8]]),      # indefinite symmetric part
+          np.array([[0.0, 1.0, 0], [-1.0, 0.0, 0], [0, 0, 0]]),       # skew: S = 0, semi-definite
+          np.array([[1.0, 1.0, 0], [1.0, 1.0, 0], [0, 0, 0.5]]),      # singular, semi-definite
+          np.diag([0.4, np.nan, 0.8])]
+    seen = set()
+    for D in Ds:
+        c = dcfg.replace(drag=D)
+        py_ok = validation.drag_psd(D.astype(dtype), dtype)
+        try:
+            Runtime(c, precision, generated=drag_dir)
+            c_status = "OK"
+        except RuntimeInitError as e:
+            c_status = e.status
+        assert c_status == ("OK" if py_ok else "ERR_DRAG"), (D, c_status)
+        seen.add(c_status)
+    assert seen == {"OK", "ERR_DRAG"}
+
+
+def test_generated_mismatch_and_generate_refuses_the_committed_folder(dcfg, cfg, drag_dir,
+                                                                      tmp_path):
+    """A config with drag on the default generated/ and a config without drag on a drag build
+    are refused with the command to run; `vtolgen generate` writes a drag build only to --out
+    DIR (never the committed generated/), `--check` compares it."""
+    from vtolgen import validation
+    from vtolgen.cli import main
+    from vtolgen.paths import DEFAULT_CONFIG
+    with pytest.raises(validation.GenerationMismatch, match="without the drag extension.*"
+                       "vtolgen generate --config"):
+        validation.check_generated(dcfg, GENERATED)
+    with pytest.raises(validation.GenerationMismatch, match="with the drag extension"):
+        validation.check_generated(cfg, drag_dir)
+    assert validation.check_generated(dcfg, drag_dir)["extensions"]["drag"] is True
+    f = tmp_path / "drag.toml"
+    f.write_text(_toml(DEFAULT_CONFIG, "drag = [0.45, 0.45, 0.87]"))
+    assert main(["generate", "--config", str(f)]) == 2
+    out = tmp_path / "gen"
+    assert main(["generate", "--config", str(f), "--out", str(out)]) == 0
+    assert main(["generate", "--config", str(f), "--out", str(out), "--check"]) == 0
+    assert main(["generate", "--config", str(DEFAULT_CONFIG), "--out", str(out), "--check"]) == 1
+    assert json.loads((out / "manifest.json").read_text())["extensions"]["drag"] is True
+
+
+def test_eval_runs_a_drag_build(drag_dir, tmp_path, capsys, monkeypatch):
+    """`vtolgen eval --generated DIR` with a drag config: the C answers as CasADi does; on the
+    committed generated/ the same config is refused (exit 2, the generate command named)."""
+    import io
+    from vtolgen.cli import main
+    from vtolgen.paths import DEFAULT_CONFIG
+    f = tmp_path / "drag.toml"
+    f.write_text(_toml(DEFAULT_CONFIG, "drag = [0.45, 0.45, 0.87]"))
+    line = json.dumps({"p": [0.1, 0.2, -0.3], "v": [1.0, -0.5, 0.2], "q": [1, 0, 0, 0],
+                       "omega": [0, 0, 0], "theta1": [0, 0, 0], "theta2": [0, 0, 0],
+                       "theta3": [0, 0, 0], "ref": [[0, 0, 0]] * 5}) + "\n"
+    outs = {}
+    for backend, extra in (("c", ["--generated", str(drag_dir)]), ("casadi", [])):
+        monkeypatch.setattr("sys.stdin", io.StringIO(line))
+        assert main(["eval", "--config", str(f), "--backend", backend] + extra) == 0
+        outs[backend] = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert outs["c"]["status"] == "ok"
+    np.testing.assert_allclose(outs["c"]["torque"], outs["casadi"]["torque"], rtol=1e-12)
+    monkeypatch.setattr("sys.stdin", io.StringIO(line))
+    assert main(["eval", "--config", str(f)]) == 2
+    assert "drag" in capsys.readouterr().err
