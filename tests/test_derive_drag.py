@@ -13,9 +13,10 @@ import pytest
 
 from vtolgen.derive import chain, generate
 from vtolgen.derive.params import config_layout, derived_layout
-from vtolgen.derive.so3 import S, Z_HAT, quat_dot_5
+from vtolgen.derive.so3 import S, Z_HAT
 from vtolgen.paths import GENERATED
 from vtolgen.verify.bindings.random_cases import random_cases
+from vtolgen.verify.paper.design_trajectory import circle_reference, omega_d_fd_vs_ad, random_attitude
 
 # a drag that is not diagonal, not symmetric (the identities hold for any constant D; the
 # validation asks for D + D^T positive semi-definite, which this one is)
@@ -270,57 +271,24 @@ def test_omega_d_dot_affine_and_step_form_with_drag(sym, drag_cases):
 
 def test_omega_d_dot_matches_finite_differences_along_the_drag_model(dcfg, sym):
     """A circle with a turning heading, the drag design model v' = mu + theta_a - D v
-    integrated by CVODES; a 6th-order central difference of Omega_d(t) against
-    f_Od + g_Od theta_a (AD), relative error <= 1e-6."""
+    integrated by CVODES (verify/paper/design_trajectory.py, D given as numbers); a 6th-order
+    central difference of Omega_d(t) against f_Od + g_Od theta_a (AD), relative error <= 1e-6."""
     inputs, s, par = sym
-    x_flat, est_flat, ref_flat, par_flat = (inputs[k][0] for k in ("x", "est", "ref", "par"))
     t = ca.SX.sym("t")
-    w = 0.7
-    circle = lambda k: ca.vertcat(1.5 * w**k * ca.cos(w * t + k * np.pi / 2),
-                                  1.5 * w**k * ca.sin(w * t + k * np.pi / 2),
-                                  -1.0 if k == 0 else 0.0)
     psi = 0.4 + 0.9 * t + 0.3 * ca.sin(1.7 * t)
-    ref_t = ca.vertcat(*[circle(k) for k in range(5)], psi, ca.jacobian(psi, t),
-                       ca.jacobian(ca.jacobian(psi, t), t))
-    omega_t = ca.vertcat(0.8 * ca.sin(1.3 * t), -0.5 * ca.cos(0.9 * t), 0.3)
-    theta_a = np.array([0.4, -0.3, 0.25])
-    y = ca.SX.sym("y", 13)
-    xs = ca.vertcat(y[0:10], omega_t)
-    ests = ca.vertcat(y[10:13], ca.SX.zeros(6))
-    sub = lambda e: ca.substitute(ca.substitute(ca.substitute(e, x_flat, xs), est_flat, ests),
-                                  ref_flat, ref_t)
-    rhs = ca.vertcat(xs[3:6], sub(s["mu"]) + theta_a - ca.DM(D_TEST) @ xs[3:6],
-                     quat_dot_5(xs[6:10], omega_t), sub(s["theta1_dot"]))
-    rhs = ca.substitute(rhs, par_flat, par)
-    om_d = ca.Function("om_d", [y, t], [ca.substitute(sub(s["Omega_d"]), par_flat, par)])
-    split = ca.Function("split", [y, t], [ca.substitute(sub(s["f_Od"] + s["g_Od"] @ theta_a),
-                                                         par_flat, par)])
-    h = 5e-4
-    ts = np.arange(0.0, 2.0 + 1e-12, h)
-    integ = ca.integrator("I", "cvodes", {"x": y, "t": t, "ode": rhs}, 0.0, ts,
-                          {"abstol": 1e-13, "reltol": 1e-13, "max_num_steps": 200000})
-    rng = np.random.default_rng(3)
-    q0 = rng.normal(size=4)
-    q0 /= np.linalg.norm(q0)
-    y0 = np.concatenate([[0.5, -0.3, -0.2], [0.2, 0.1, -0.4], q0, [0.1, -0.05, 0.08]])
-    Y = np.asarray(integ(x0=y0)["xf"])
-    Y = np.concatenate([y0[:, None], Y], axis=1) if Y.shape[1] == len(ts) - 1 else Y
-    # eta1 (25) is only C^1 for n = 1 where theta1_hat crosses its sphere: stencils across it
-    # are left out
-    d1 = dcfg.values["delta_a"] + dcfg.values["k_theta"]
-    side = np.sign(np.sum(Y[10:13] ** 2, axis=0) - d1 * d1)
-    worst, n = 0.0, 0
-    for k in range(3, len(ts) - 3, 7):
-        if len(set(side[k - 3:k + 4])) > 1:
-            continue
-        fd = sum(c * np.asarray(om_d(Y[:, k + j], ts[k + j]))
-                 for j, c in ((3, 1), (2, -9), (1, 45), (-1, -45), (-2, 9), (-3, -1))) / (60 * h)
-        ad = np.asarray(split(Y[:, k], ts[k]))
-        worst = max(worst, np.max(np.abs(fd - ad)) / np.max(np.abs(ad)))
-        n += 1
+    y0 = np.concatenate([[0.5, -0.3, -0.2], [0.2, 0.1, -0.4], random_attitude(),
+                         [0.1, -0.05, 0.08]])
+    worst, compared = omega_d_fd_vs_ad(inputs, s, par, t, circle_reference(t, psi),
+                                       np.array([0.4, -0.3, 0.25]), [y0], 2.0, 5e-4, every=7,
+                                       drag=D_TEST)
+    n = sum(compared.values())
     print("Omega_d' along the drag model, AD vs finite differences: worst relative error",
           worst, n)
     assert n >= 500 and worst <= 1e-6, worst
+    # the check sees the drag: along the model without it, AD of the drag chain disagrees
+    worst0, _ = omega_d_fd_vs_ad(inputs, s, par, t, circle_reference(t, psi),
+                                 np.array([0.4, -0.3, 0.25]), [y0], 0.5, 5e-4, every=7)
+    assert worst0 > 1e-3, worst0
 
 
 # --- the generated drag C --------------------------------------------------------------------

@@ -3,7 +3,8 @@
 One construction for every such check (the paper's chain, and each extension's chain): the
 design model (v' = mu + theta_a, Q' of (5) with an exogenous smooth Omega(t), theta1_hat' of
 (51)) is integrated by CVODES at tight tolerance along a reference r(t) (a circle, optionally
-with a heading psi(t)); Omega_d(t) is differentiated by a 6th-order central difference and
+with a heading psi(t)); under the drag extension (drag=D) the model is v' = mu + theta_a - D v
+with D given here as numbers; Omega_d(t) is differentiated by a 6th-order central difference and
 compared with f_Omega_d + g_Omega_d theta_a of the chain's AD. With n = 1 the projection's eta1
 (25) is only C^1 where theta1_hat crosses its sphere, so stencils that straddle it are left out
 and each compared sample is labelled by its side (inside the ball: -1, in the shell: +1).
@@ -28,8 +29,9 @@ def circle_reference(t, psi=None, radius=1.5, w=0.7, altitude=-1.0):
     return ca.vertcat(*[r_k(k) for k in range(5)], heading)
 
 
-def omega_d_fd_vs_ad(inputs, s, par, t, ref_t, theta_a, y0s, duration, h, every=1, dense=None):
-    """Integrate the design model from each y0 of y0s (p, v, q, theta1_hat: 13 numbers) over
+def omega_d_fd_vs_ad(inputs, s, par, t, ref_t, theta_a, y0s, duration, h, every=1, dense=None,
+                     drag=None):
+    """Integrate the design model (drag: the drag extension's D, 3x3, for a drag chain) from each y0 of y0s (p, v, q, theta1_hat: 13 numbers) over
     [0, duration] with output step h and compare, at every `every`-th sample (all samples below
     `dense`), the central difference of Omega_d with f_Od + g_Od theta_a.
     Returns (worst relative error, {side: count}); side -1 inside theta1_hat's ball, +1 in
@@ -44,8 +46,10 @@ def omega_d_fd_vs_ad(inputs, s, par, t, ref_t, theta_a, y0s, duration, h, every=
         e = ca.substitute(ca.substitute(ca.substitute(e, x_flat, xs), est_flat, ests), ref_flat, ref_t)
         return ca.substitute(e, par_flat, par)
 
-    rhs = ca.vertcat(xs[3:6], along(s["mu"]) + theta_a, quat_dot_5(xs[6:10], omega_t),
-                     along(s["theta1_dot"]))
+    v_dot = along(s["mu"]) + theta_a
+    if drag is not None:  # the drag extension's design model
+        v_dot = v_dot - ca.DM(np.asarray(drag, dtype=float)) @ xs[3:6]
+    rhs = ca.vertcat(xs[3:6], v_dot, quat_dot_5(xs[6:10], omega_t), along(s["theta1_dot"]))
     om_d = ca.Function("om_d", [y, t], [along(s["Omega_d"])])
     split = ca.Function("split", [y, t], [along(s["f_Od"] + s["g_Od"] @ theta_a)])
     delta1_sq = float(ca.Function("d1", [par_flat], [inputs["par"][1]["delta1_sq"]])(par))
