@@ -108,8 +108,10 @@ def test_roundtrip_bit_for_bit(tmp_path, precision, limits):
 
 
 def test_every_config_field_has_metadata():
-    from vtolgen.derive.params import CONFIG
-    assert {f.name for f in CONFIG.fields} | {f.name for f in export.RT_FIELDS} == set(export.META)
+    """Every field of the config struct (of a drag build too: its D) and of the runtime's."""
+    from vtolgen.derive.params import config_layout
+    assert {f.name for f in config_layout(True).fields} | {f.name for f in export.RT_FIELDS} \
+        == set(export.META)
 
 
 @pytest.mark.parametrize("extra, named", [

@@ -430,3 +430,29 @@ def test_eval_runs_a_drag_build(drag_dir, tmp_path, capsys, monkeypatch):
     monkeypatch.setattr("sys.stdin", io.StringIO(line))
     assert main(["eval", "--config", str(f)]) == 2
     assert "drag" in capsys.readouterr().err
+
+
+def test_export_writes_D_for_a_drag_build(drag_dir, tmp_path):
+    """`vtolgen export` of a drag config: the initializer carries D, and a C program built
+    against the drag build (strict flags) initializes with it: status OK, D bit for bit."""
+    import subprocess
+    from vtolgen.cli import main
+    from vtolgen.paths import DEFAULT_CONFIG, RUNTIME
+    from vtolgen.verify.bindings.cbuild import STRICT, compiler
+    f = tmp_path / "drag.toml"
+    f.write_text(_toml(DEFAULT_CONFIG, "drag = [[0.45, 0.01, 0], [0, 0.45, 0], [0, 0, 0.87]]"))
+    assert main(["export", "--config", str(f), "--out", str(tmp_path / "p.h"),
+                 "--dt-max", "0.01"]) == 0
+    (tmp_path / "m.c").write_text(
+        '#include "p.h"\n#include <stdio.h>\nint main(void)\n{\n  vtolgen_rt c;\n'
+        '  vtolgen_rt_params prm = VTOLGEN_EXPORT_RT_PARAMS;\n'
+        '  vtolgen_rt_status st = vtolgen_rt_init(&c, &prm);\n'
+        '  printf("%s %a %a %a\\n", vtolgen_rt_status_name(st), prm.cfg.drag[0][0], '
+        'prm.cfg.drag[0][1], prm.cfg.drag[2][2]);\n  return (int)st;\n}\n')
+    exe = tmp_path / "m"
+    srcs = [str(tmp_path / "m.c"), str(RUNTIME / "vtolgen_runtime.c")] + \
+        [str(p) for p in sorted(drag_dir.glob("*.c"))]
+    subprocess.run([compiler(), *STRICT, "-O2", f"-I{tmp_path}", f"-I{drag_dir}", f"-I{RUNTIME}",
+                    *srcs, "-o", str(exe), "-lm"], check=True, capture_output=True)
+    out = subprocess.run([str(exe)], capture_output=True, text=True).stdout.split()
+    assert out[0] == "OK" and [float.fromhex(x) for x in out[1:]] == [0.45, 0.01, 0.87]

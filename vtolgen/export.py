@@ -13,7 +13,8 @@ The header holds
     {group, name, index, unit, lo, hi, doc} (index: the position in the struct read as a flat
     array of vtolgen_real) for a loop at run time;
   - the config's path (as given) and its SHA-256 in the banner and in VTOLGEN_EXPORT_CONFIG_*.
-Fields and their order come from the layouts (derive/params.py CONFIG, then the runtime's own
+Fields and their order come from the layouts (derive/params.py config_layout: CONFIG, plus D for
+a config with the drag extension, whose header needs a drag build; then the runtime's own
 fields, RT_FIELDS below, which mirror vtolgen_rt_params in runtime/vtolgen_runtime.h); units,
 ranges and docs from META. lo/hi are the per-number ranges init checks (a matrix entry's range
 is only necessary: init checks the matrix, symmetric positive definite).
@@ -26,7 +27,7 @@ import numpy as np
 
 from vtolgen.derive.actuators import actuator_limits
 from vtolgen.derive.layout import Field
-from vtolgen.derive.params import CONFIG
+from vtolgen.derive.params import config_layout
 
 INF = math.inf
 # vtolgen_rt_params after cfg, in struct order (runtime/vtolgen_runtime.h)
@@ -52,6 +53,8 @@ META = {
     "delta_b": ("projection", "N m", 0, INF, "bound on eps_M ||F_d|| (Assumption 2), > 0"),
     "eps_alpha": ("projection", "", 0, INF, "projection margin (24), > 0"),
     "delta_alpha": ("projection", "", 0, INF, "projection smoothing (26), > 0"),
+    "drag": ("vehicle", "1/s", -INF, INF, "extension (a drag build only): D of v' = ... - D v, "
+             "NED; D + D^T positive semi-definite"),
     "delta_r": ("bounds", "m/s^2", 0, INF, "||r''|| <= delta_r (Assumption 1), > 0"),
     "delta_rz": ("bounds", "m/s^2", 0, "g", "r''_z < delta_rz < g (Assumption 1), > 0"),
     "dt_max": ("runtime", "s", 0, INF, "largest accepted step dt, > 0"),
@@ -92,23 +95,26 @@ def dt_max_of(cfg, dt_max=None):
 def rt_values(cfg, dt_max):
     """field name -> value (float or array) of vtolgen_rt_params, in struct order."""
     lim = actuator_limits(cfg).c_values()
-    vals = {f.name: np.asarray(cfg.values[f.name], dtype=float) for f in CONFIG.fields}
+    values = dict(cfg.values) if cfg.drag is None else {**cfg.values, "drag": cfg.drag}
+    vals = {f.name: np.asarray(values[f.name], dtype=float)
+            for f in config_layout(cfg.drag is not None).fields}
     vals.update(delta_r=np.float64(cfg.bounds["delta_r"]), delta_rz=np.float64(cfg.bounds["delta_rz"]),
                 dt_max=np.float64(dt_max), thrust_min=np.float64(lim[0]),
                 thrust_max=np.float64(lim[1]), torque_max=np.asarray(lim[2:5], dtype=float))
     return vals
 
 
-def fields():
-    """(Field, C member path) of vtolgen_rt_params in struct order."""
-    return [(f, f"cfg.{f.name}") for f in CONFIG.fields] + [(f, f.name) for f in RT_FIELDS]
+def fields(drag=False):
+    """(Field, C member path) of vtolgen_rt_params in struct order (drag: a drag build's)."""
+    return ([(f, f"cfg.{f.name}") for f in config_layout(drag).fields]
+            + [(f, f.name) for f in RT_FIELDS])
 
 
 def rows(cfg):
     """One row per scalar: (group, name, member designator, flat index, unit, lo, hi, doc)."""
     g = float(cfg.values["gravity"])
     out, index = [], 0
-    for f, member in fields():
+    for f, member in fields(cfg.drag is not None):
         group, unit, lo, hi, doc = META[f.name]
         lo, hi = (g if v == "g" else float(v) for v in (lo, hi))
         if not f.shape:
@@ -146,7 +152,8 @@ def render(cfg, dt_max=None, config_label=None):
             return "{" + ", ".join(lit(x) for x in v) + "}"
         return "{" + ", ".join("{" + ", ".join(lit(x) for x in row) + "}" for row in v) + "}"
 
-    cfg_items = [f"    .{f.name} = {init(vals[f.name])}" for f in CONFIG.fields]
+    cfg_items = [f"    .{f.name} = {init(vals[f.name])}"
+                 for f in config_layout(cfg.drag is not None).fields]
     rt_items = [f"  .{f.name} = {init(vals[f.name])}" for f in RT_FIELDS]
     R = rows(cfg)
     table = " \\\n".join(

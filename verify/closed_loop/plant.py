@@ -35,6 +35,7 @@ class PlantParams:
     eps_M: float                # m, lever arm of the disturbance torque (6)
     lever_arm: float            # l, m, of the coupling term in (4)
     coupling: bool              # include -(1/(m l)) R^T S(z_hat) u in (4)
+    drag: tuple = None          # drag extension: D (3x3 nested tuples, 1/s): v' gains -D v
 
     @property
     def theta_a(self):
@@ -69,7 +70,9 @@ class PlantParams:
 
 def plant_params(cfg, **overrides):
     """PlantParams from a Config: vehicle mass, gravity and inertia (the plant and the controller
-    share them) and the [plant] section; `overrides` change [plant] fields (scenarios)."""
+    share them), the drag extension's [vehicle] drag (the vehicle's linear drag: the plant has
+    it when the config says so) and the [plant] section; `overrides` change [plant] fields
+    (scenarios)."""
     v, pl = cfg.values, dict(cfg.plant)
     unknown = set(overrides) - set(pl)
     if unknown:
@@ -78,7 +81,9 @@ def plant_params(cfg, **overrides):
     p = PlantParams(float(v["mass"]), float(v["gravity"]),
                     tuple(tuple(map(float, row)) for row in np.asarray(v["inertia"])),
                     tuple(map(float, pl["disturbance_force"])), float(pl["eps_M"]),
-                    float(pl["lever_arm"]), bool(pl["coupling"]))
+                    float(pl["lever_arm"]), bool(pl["coupling"]),
+                    None if getattr(cfg, "drag", None) is None else
+                    tuple(tuple(map(float, row)) for row in np.asarray(cfg.drag)))
     p.validate()
     return p
 
@@ -133,6 +138,11 @@ class Plant:
         dv1 = -a * R[2][0] - c * (R[0][0] * s1 + R[1][0] * s2) + Fx / m
         dv2 = -a * R[2][1] - c * (R[0][1] * s1 + R[1][1] * s2) + Fy / m
         dv3 = g - a * R[2][2] - c * (R[0][2] * s1 + R[1][2] * s2) + Fz / m
+        if P.drag is not None:  # drag extension: the vehicle's linear drag -D v
+            Dm = P.drag
+            dv1 -= Dm[0][0] * vx + Dm[0][1] * vy + Dm[0][2] * vz
+            dv2 -= Dm[1][0] * vx + Dm[1][1] * vy + Dm[1][2] * vz
+            dv3 -= Dm[2][0] * vx + Dm[2][1] * vy + Dm[2][2] * vz
         # (5)
         dq0 = 0.5 * (-q1 * w1 - q2 * w2 - q3 * w3)
         dq1 = 0.5 * (q0 * w1 + q2 * w3 - q3 * w2)

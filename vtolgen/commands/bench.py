@@ -38,6 +38,11 @@ def run(args):
         cfg = config_mod.load(args.config)
         validation.check_config(cfg, "double")
         validation.check_config(cfg, "float")
+        if cfg.drag is not None:
+            raise validation.GenerationMismatch(
+                f"{cfg.path}: vehicle.drag is set (the drag extension): the bench's peers (hand "
+                f"C, SymForce, the transcription) implement the paper's law, so a drag build is "
+                f"not benchmarked; remove vehicle.drag to measure the paper's controller")
         validation.check_generated(cfg, getattr(args, "generated", None) or GENERATED,
                                    "vtolgen bench")
     except (config_mod.ConfigError, validation.ValidationError,

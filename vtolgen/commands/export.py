@@ -37,7 +37,8 @@ def assignments(cfg, dt_max):
     """(member designator, literal) per number of vtolgen_rt_params, in struct order: the
     members of export.rows, the values of export.rt_values, the literals of export.lit."""
     vals = export.rt_values(cfg, dt_max)
-    flat = np.concatenate([np.asarray(vals[f.name], dtype=float).ravel() for f, _ in export.fields()])
+    flat = np.concatenate([np.asarray(vals[f.name], dtype=float).ravel()
+                           for f, _ in export.fields(cfg.drag is not None)])
     members = [r[2] for r in export.rows(cfg)]
     assert len(members) == flat.size
     return [(m, export.lit(v)) for m, v in zip(members, flat)]
