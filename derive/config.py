@@ -28,7 +28,9 @@ class ConfigError(ValueError):
     pass
 
 
-# section -> key -> (shape, kind); kind "real" | "int" | "bool"
+# section -> key -> (shape, kind); kind "real" | "int" | "bool" | "margins" (the projection
+# margins eps_alpha of (24), one per estimate: 3 numbers, or one number that is the paper's
+# single epsilon_alpha for all three, read as 3 equal numbers)
 SCHEMA = {
     "vehicle": {"mass": ((), "real"), "gravity": ((), "real"), "inertia": ((3, 3), "real")},
     "gains": {"k1": ((), "real"), "kv": ((), "real"), "k_theta": ((), "real"),
@@ -36,7 +38,8 @@ SCHEMA = {
               "gamma_q": ((), "real"), "gamma_theta1": ((), "real"),
               "gamma_theta2": ((), "real"), "gamma_theta3": ((), "real")},
     "projection": {"delta_a": ((), "real"), "delta_b": ((), "real"),
-                   "eps_alpha": ((), "real"), "delta_alpha": ((), "real"), "n": ((), "int")},
+                   "eps_alpha": ((3,), "margins"), "delta_alpha": ((), "real"),
+                   "n": ((), "int")},
     "bounds": {"delta_r": ((), "real"), "delta_rz": ((), "real")},
     "plant": {"disturbance_force": ((3,), "real"), "eps_M": ((), "real"),
               "lever_arm": ((), "real"), "coupling": ((), "bool")},
@@ -98,7 +101,12 @@ class Config:
         for k, v in changes.items():
             if k not in values:
                 raise ConfigError(f"unknown config field {k!r}")
-            values[k] = np.asarray(v, dtype=float) if np.ndim(v) else float(v)
+            shape = CONFIG.by_name[k].shape
+            # a number for a vector field (eps_alpha) is that number in every component
+            if len(shape) == 1 and not np.ndim(v):
+                values[k] = np.full(shape, float(v))
+            else:
+                values[k] = np.asarray(v, dtype=float) if np.ndim(v) else float(v)
         return Config(self.path, values, self.n, dict(self.bounds), dict(self.plant), self.raw,
                       dict(self.limits), self.motors, dict(self.runtime), drag)
 
@@ -151,6 +159,7 @@ def _leaves(value, shape, name, expected):
 
 def _check(section, key, value, shape, kind, path="<config>"):
     name = f"{path}: {section}.{key}"
+    table_value = value
     if kind == "bool":
         if not isinstance(value, bool):
             raise ConfigError(f"{name}: expected true or false, got {_type_name(value)} {value!r}")
@@ -159,6 +168,15 @@ def _check(section, key, value, shape, kind, path="<config>"):
         if not isinstance(value, str):
             raise ConfigError(f"{name}: expected a string, got {_type_name(value)} {value!r}")
         return value
+    if kind == "margins":
+        # one number (the paper's single margin) or one per estimate
+        expected = f"a number or {shape[0]} numbers (theta1_hat, theta2_hat, theta3_hat)"
+        if not isinstance(value, list):
+            value = [value] * shape[0]
+        arr = np.array(_leaves(value, tuple(shape), name, expected), dtype=float)
+        if not np.all(np.isfinite(arr)):
+            raise ConfigError(f"{name}: expected finite numbers, got {table_value!r}")
+        return arr
     if kind == "int":
         if isinstance(value, bool) or not isinstance(value, int) or value < 0:
             raise ConfigError(f"{name}: expected a non-negative integer, got "

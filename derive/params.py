@@ -31,7 +31,8 @@ CONFIG = Layout("config", [
     Field("gamma_theta3", (), "adaptation gain of (70)"),
     Field("delta_a", (), "bound on ||theta_a|| (Assumption 2), m/s^2, < g"),
     Field("delta_b", (), "bound on ||theta_b|| (Assumption 2), N m"),
-    Field("eps_alpha", (), "projection margin epsilon_alpha > 0, (24)"),
+    Field("eps_alpha", (3,), "projection margins epsilon_alpha > 0 of (24), one per estimate: "
+          "theta1_hat (51) and theta2_hat (69) in m/s^2, theta3_hat (70) in N m"),
     Field("delta_alpha", (), "projection smoothing delta_alpha > 0, (26)"),
 ], "what the user sets: vehicle, gains, projection constants")
 
@@ -55,26 +56,42 @@ DERIVED = Layout("derived", [
     Field("gamma_theta3", (), "gamma_theta3, adaptation gain of (70)"),
     Field("k_theta_over_gamma_theta1", (), "k_theta / gamma_theta1, in tau2 (50)"),
     Field("delta1_sq", (), "delta_1^2 = (delta_a + k_theta)^2, the ball of the projection in (51)"),
-    Field("k_alpha1", (), "k_alpha of (24) at delta_1: (2 (eps_alpha^2 + 2 eps_alpha delta_1)^(n+1) delta_1^2)^-1"),
+    Field("k_alpha1", (), "k_alpha of (24) at delta_1, eps_alpha[0]: (2 (eps^2 + 2 eps delta_1)^(n+1) delta_1^2)^-1"),
     Field("delta2_sq", (), "delta_2^2 = delta_a^2, the ball of the projection in (69)"),
-    Field("k_alpha2", (), "k_alpha of (24) at delta_2 = delta_a"),
+    Field("k_alpha2", (), "k_alpha of (24) at delta_2 = delta_a, eps_alpha[1]"),
     Field("delta3_sq", (), "delta_3^2 = delta_b^2, the ball of the projection in (70)"),
-    Field("k_alpha3", (), "k_alpha of (24) at delta_3 = delta_b"),
+    Field("k_alpha3", (), "k_alpha of (24) at delta_3 = delta_b, eps_alpha[2]"),
     Field("delta_alpha_sq", (), "delta_alpha^2, smoothing of eta2 (26)"),
 ], "derived constants read by the controller step: symbol, formula, equation of the paper")
 
 
 def projection_radii(c):
     """delta_1..3 of the three projections: (51) uses delta_a + k_theta, (69) delta_a,
-    (70) delta_b; the estimates stay within delta_i + eps_alpha (Section IV). Works on SX
+    (70) delta_b; the estimates stay within delta_i + eps_alpha[i] (Section IV). Works on SX
     fields and on numbers alike."""
     return c["delta_a"] + c["k_theta"], c["delta_a"], c["delta_b"]
+
+
+def projection_margins(c):
+    """eps_alpha_1..3 of the three projections (24), in the units of their estimates:
+    theta1_hat (51) and theta2_hat (69) m/s^2, theta3_hat (70) N m. The paper has one
+    epsilon_alpha for all three: a config that gives one number sets all three to it
+    (derive/config.py), and then every derived constant is the paper's, bit for bit.
+    Works on SX fields and on numbers alike."""
+    e = c["eps_alpha"]
+    return e[0], e[1], e[2]
+
+
+def projection_bounds(c):
+    """delta_i + eps_alpha_i: the balls ||theta_i_hat|| < delta_i + eps_alpha_i the smooth
+    projection keeps the estimates in (Section IV), as numbers (floats)."""
+    return tuple(float(d) + float(e) for d, e in zip(projection_radii(c), projection_margins(c)))
 
 
 def derived_constants(c, n):
     """CONFIG fields (dict of SX) -> DERIVED fields (dict of SX)."""
     d1 = projection_radii(c)[0]
-    eps = c["eps_alpha"]
+    e1, e2, e3 = projection_margins(c)
     return {
         "gravity": c["gravity"], "mass": c["mass"], "inertia": c["inertia"],
         "K_p": c["k1"] * ca.inv(c["Gamma_v"]), "Gamma_v": c["Gamma_v"],
@@ -86,9 +103,9 @@ def derived_constants(c, n):
         "gamma_theta1": c["gamma_theta1"], "gamma_theta2": c["gamma_theta2"],
         "gamma_theta3": c["gamma_theta3"],
         "k_theta_over_gamma_theta1": c["k_theta"] / c["gamma_theta1"],
-        "delta1_sq": d1 * d1, "k_alpha1": k_alpha_24(d1, eps, n),
-        "delta2_sq": c["delta_a"] ** 2, "k_alpha2": k_alpha_24(c["delta_a"], eps, n),
-        "delta3_sq": c["delta_b"] ** 2, "k_alpha3": k_alpha_24(c["delta_b"], eps, n),
+        "delta1_sq": d1 * d1, "k_alpha1": k_alpha_24(d1, e1, n),
+        "delta2_sq": c["delta_a"] ** 2, "k_alpha2": k_alpha_24(c["delta_a"], e2, n),
+        "delta3_sq": c["delta_b"] ** 2, "k_alpha3": k_alpha_24(c["delta_b"], e3, n),
         "delta_alpha_sq": c["delta_alpha"] ** 2,
     }
 

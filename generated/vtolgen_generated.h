@@ -27,10 +27,10 @@ typedef struct {
   vtolgen_real gamma_theta3;  /* adaptation gain of (70) */
   vtolgen_real delta_a;  /* bound on ||theta_a|| (Assumption 2), m/s^2, < g */
   vtolgen_real delta_b;  /* bound on ||theta_b|| (Assumption 2), N m */
-  vtolgen_real eps_alpha;  /* projection margin epsilon_alpha > 0, (24) */
+  vtolgen_real eps_alpha[3];  /* projection margins epsilon_alpha > 0 of (24), one per estimate: theta1_hat (51) and theta2_hat (69) in m/s^2, theta3_hat (70) in N m */
   vtolgen_real delta_alpha;  /* projection smoothing delta_alpha > 0, (26) */
 } vtolgen_config;
-#define VTOLGEN_CONFIG_SIZE 49
+#define VTOLGEN_CONFIG_SIZE 51
 typedef char vtolgen_config_is_packed[(sizeof(vtolgen_config) == VTOLGEN_CONFIG_SIZE * sizeof(vtolgen_real)) ? 1 : -1];
 
 /* derived constants read by the controller step: symbol, formula, equation of the paper */
@@ -54,11 +54,11 @@ typedef struct {
   vtolgen_real gamma_theta3;  /* gamma_theta3, adaptation gain of (70) */
   vtolgen_real k_theta_over_gamma_theta1;  /* k_theta / gamma_theta1, in tau2 (50) */
   vtolgen_real delta1_sq;  /* delta_1^2 = (delta_a + k_theta)^2, the ball of the projection in (51) */
-  vtolgen_real k_alpha1;  /* k_alpha of (24) at delta_1: (2 (eps_alpha^2 + 2 eps_alpha delta_1)^(n+1) delta_1^2)^-1 */
+  vtolgen_real k_alpha1;  /* k_alpha of (24) at delta_1, eps_alpha[0]: (2 (eps^2 + 2 eps delta_1)^(n+1) delta_1^2)^-1 */
   vtolgen_real delta2_sq;  /* delta_2^2 = delta_a^2, the ball of the projection in (69) */
-  vtolgen_real k_alpha2;  /* k_alpha of (24) at delta_2 = delta_a */
+  vtolgen_real k_alpha2;  /* k_alpha of (24) at delta_2 = delta_a, eps_alpha[1] */
   vtolgen_real delta3_sq;  /* delta_3^2 = delta_b^2, the ball of the projection in (70) */
-  vtolgen_real k_alpha3;  /* k_alpha of (24) at delta_3 = delta_b */
+  vtolgen_real k_alpha3;  /* k_alpha of (24) at delta_3 = delta_b, eps_alpha[2] */
   vtolgen_real delta_alpha_sq;  /* delta_alpha^2, smoothing of eta2 (26) */
 } vtolgen_derived;
 #define VTOLGEN_DERIVED_SIZE 73
@@ -123,7 +123,7 @@ typedef struct {
 typedef char vtolgen_signals_is_packed[(sizeof(vtolgen_signals) == VTOLGEN_SIGNALS_SIZE * sizeof(vtolgen_real)) ? 1 : -1];
 
 /* Derived constants from the user's config (K_p = k1 Gamma_v^-1, k_alpha (24), ...).
- * ops: add 24, div 6, mul 63, total 93 */
+ * ops: add 26, div 6, mul 65, total 97 */
 void vtolgen_derive(const vtolgen_config *VTOLGEN_RESTRICT cfg, vtolgen_derived *VTOLGEN_RESTRICT par);
 
 /* One controller step, the chain (7)-(70): thrust, torque, estimate rates, Q_d, Omega_d.

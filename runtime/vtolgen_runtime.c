@@ -144,7 +144,7 @@ static vtolgen_real mu_d3_bar_of(const vtolgen_rt_params *prm, const vtolgen_der
   const vtolgen_config *c = &prm->cfg;
   /* k_1 z^T Gamma_v^-1 is the third row of K_p = k_1 Gamma_v^-1 (k_1 > 0 is checked first) */
   return norm3_scaled(par->K_p[2]) + c->kv + VTOLGEN_R(2.0) * c->k_theta + c->delta_a
-         + prm->delta_rz + c->eps_alpha;
+         + prm->delta_rz + c->eps_alpha[0];   /* (58)-(59): the margin of theta1_hat (51) */
 }
 
 vtolgen_real vtolgen_rt_mu_d3_bar(const vtolgen_rt_params *prm)
@@ -244,7 +244,8 @@ static vtolgen_rt_status validate(const vtolgen_rt_params *prm, vtolgen_derived 
   if (!finite_positive(c->gamma_theta3)) return VTOLGEN_RT_ERR_GAMMA_THETA3;
   if (!finite_positive(c->delta_a) || !(c->delta_a < c->gravity)) return VTOLGEN_RT_ERR_DELTA_A;
   if (!finite_positive(c->delta_b)) return VTOLGEN_RT_ERR_DELTA_B;
-  if (!finite_positive(c->eps_alpha)) return VTOLGEN_RT_ERR_EPS_ALPHA;
+  if (!finite_positive(c->eps_alpha[0]) || !finite_positive(c->eps_alpha[1])
+      || !finite_positive(c->eps_alpha[2])) return VTOLGEN_RT_ERR_EPS_ALPHA;
   if (!finite_positive(c->delta_alpha)) return VTOLGEN_RT_ERR_DELTA_ALPHA;
   if (!finite_positive(prm->delta_r)) return VTOLGEN_RT_ERR_DELTA_R;
   if (!finite_positive(prm->delta_rz) || !(prm->delta_rz < c->gravity)) return VTOLGEN_RT_ERR_DELTA_RZ;
@@ -272,7 +273,7 @@ static void clip_to_ball(vtolgen_real v[3], vtolgen_real rho)
   vtolgen_real s, u0, u1, u2, m;
   /* fast path, the common case: ||v||^2 <= rho^2 (false for NaN, Inf, or an overflowed
    * square, which take the scaled path below). The rounding of ||v||^2 is far inside the
-   * shrink margin of rho, so the stored v still satisfies ||v|| <= delta + eps_alpha. */
+   * shrink margin of rho, so the stored v still satisfies ||v|| <= delta_i + eps_alpha[i]. */
   if ((v[0] * v[0] + v[1] * v[1]) + v[2] * v[2] <= rho * rho) return;
   s = VTOLGEN_FMAX(VTOLGEN_FMAX(VTOLGEN_FABS(v[0]), VTOLGEN_FABS(v[1])), VTOLGEN_FABS(v[2]));
   if (!isfinite(v[0]) || !isfinite(v[1]) || !isfinite(v[2]) || s == ZERO) return;
@@ -302,9 +303,9 @@ static void commit_params(vtolgen_rt *self, const vtolgen_rt_params *prm,
   self->prm = *prm;
   self->par = *par;
   self->mu_d3_bar = mu_d3_bar;
-  self->rho[0] = (c->delta_a + c->k_theta + c->eps_alpha) * keep;
-  self->rho[1] = (c->delta_a + c->eps_alpha) * keep;
-  self->rho[2] = (c->delta_b + c->eps_alpha) * keep;
+  self->rho[0] = (c->delta_a + c->k_theta + c->eps_alpha[0]) * keep;
+  self->rho[1] = (c->delta_a + c->eps_alpha[1]) * keep;
+  self->rho[2] = (c->delta_b + c->eps_alpha[2]) * keep;
 }
 
 vtolgen_rt_status vtolgen_rt_init(vtolgen_rt *self, const vtolgen_rt_params *prm)

@@ -65,8 +65,10 @@
  *        outputs u_t, T, u and the rates theta_i_dot of (51), (69), (70) (these outputs
  *        use theta_hat_k, the estimates BEFORE the update);
  *     2. explicit Euler with zero-order hold: c_i = theta_i_hat_k + dt * theta_i_dot;
- *     3. radial clip: with rho_i = (delta_i + eps_alpha) * (1 - VTOLGEN_RT_CLIP_SHRINK),
- *        delta_1 = delta_a + k_theta, delta_2 = delta_a, delta_3 = delta_b:
+ *     3. radial clip: with rho_i = (delta_i + eps_alpha[i-1]) * (1 - VTOLGEN_RT_CLIP_SHRINK),
+ *        delta_1 = delta_a + k_theta, delta_2 = delta_a, delta_3 = delta_b (eps_alpha: the
+ *        three projection margins of (24), one per estimate; the paper's single margin when
+ *        all three are equal):
  *        theta_i_hat_{k+1} = c_i if (c_i1^2 + c_i2^2) + c_i3^2 <= rho_i^2 (the common case);
  *        otherwise, with s = max_j |c_ij|, u = c_i / s, m = sqrt(u_1^2 + u_2^2 + u_3^2)
  *        (= ||c_i|| / s):
@@ -75,12 +77,12 @@
  *        (Scaled so that nothing overflows or becomes subnormal for any finite c_i;
  *        verify/bindings/runtime.py euler_clip does these same operations.)
  *   Why: explicit Euler is what a fixed-rate loop does and costs one multiply-add per
- *   component; the smooth projection (22)-(26) keeps ||theta_hat|| < delta + eps_alpha only in
+ *   component; the smooth projection (22)-(26) keeps ||theta_i_hat|| < delta_i + eps_alpha_i only in
  *   continuous time, and one Euler step with a large dt * theta_dot can leave that ball. The
  *   clip restores, in discrete time, the property the proof uses (||theta1_hat|| <
- *   delta_a + k_theta + eps_alpha, hence the bound (59) on mu_d3 and u_t >= g - mu_d3_bar > 0).
+ *   delta_a + k_theta + eps_alpha[0], hence the bound (59) on mu_d3 and u_t >= g - mu_d3_bar > 0).
  *   The shrink factor (8 machine epsilons) makes the stored, rounded value satisfy
- *   ||theta_i_hat|| <= delta_i + eps_alpha even after rounding; it changes nothing else.
+ *   ||theta_i_hat|| <= delta_i + eps_alpha[i-1] even after rounding; it changes nothing else.
  *   A step that returns an error leaves the estimates untouched.
  *
  * ------------------------------------------------------------------------------------------
@@ -310,7 +312,7 @@ typedef enum {
   VTOLGEN_RT_ERR_GAMMA_THETA3 = 22,     /* gamma_theta3 > 0 (66) */
   VTOLGEN_RT_ERR_DELTA_A = 23,          /* 0 < delta_a < g (Assumption 2) */
   VTOLGEN_RT_ERR_DELTA_B = 24,          /* delta_b > 0 (Assumption 2) */
-  VTOLGEN_RT_ERR_EPS_ALPHA = 25,        /* eps_alpha > 0 (26) */
+  VTOLGEN_RT_ERR_EPS_ALPHA = 25,        /* eps_alpha[i] > 0 (24), all three margins */
   VTOLGEN_RT_ERR_DELTA_ALPHA = 26,      /* delta_alpha > 0 (26), delta_alpha^2 not subnormal */
   VTOLGEN_RT_ERR_DELTA_R = 27,          /* delta_r > 0, finite (Assumption 1) */
   VTOLGEN_RT_ERR_DELTA_RZ = 28,         /* 0 < delta_rz < g, finite (Assumption 1) */
@@ -375,7 +377,8 @@ typedef struct {
 } vtolgen_rt;
 #define VTOLGEN_RT_MAGIC 0x76746f6cUL
 
-/* (59): mu_d3_bar = k_1 ||z^T Gamma_v^-1|| + k_v + 2 k_theta + delta_a + delta_rz + eps_alpha,
+/* (59): mu_d3_bar = k_1 ||z^T Gamma_v^-1|| + k_v + 2 k_theta + delta_a + delta_rz + eps_alpha[0]
+ * (the margin of theta1_hat, whose ball bounds mu_d of (35) in (58)),
  * with K_p = k_1 Gamma_v^-1 (so k_1 ||z^T Gamma_v^-1|| is the norm of the third row of K_p).
  * Returns a non-finite value if Gamma_v is singular. */
 vtolgen_real vtolgen_rt_mu_d3_bar(const vtolgen_rt_params *prm);

@@ -71,7 +71,7 @@ def test_eval_huge_snap_is_err_setpoint(backend):
 @pytest.mark.parametrize("backend", ["c", "casadi"])
 def test_eval_estimate_outside_its_ball_is_err_estimates(cfg, backend):
     rc, out, err = run_eval([hover_case(theta1=[100.0, 0.0, 0.0])], backend)
-    bound = cfg.values["delta_a"] + cfg.values["k_theta"] + cfg.values["eps_alpha"]
+    bound = cfg.values["delta_a"] + cfg.values["k_theta"] + cfg.values["eps_alpha"][0]
     assert rc == 2 and out == []
     assert f"line 1: ERR_ESTIMATES: ||theta1|| = 100 > delta + eps_alpha = {bound:.6g}" in err
 

@@ -40,6 +40,8 @@ BAD_VALUES = [
     ("delta_a", "12.0", "ERR_DELTA_A", "double"),
     ("delta_b", "0.0", "ERR_DELTA_B", "double"),
     ("eps_alpha", "0.0", "ERR_EPS_ALPHA", "double"),
+    ("eps_alpha", "[0.3, -0.3, 0.05]", "ERR_EPS_ALPHA", "double"),   # one margin per estimate
+    ("eps_alpha", "[0.3, 0.3, 0.0]", "ERR_EPS_ALPHA", "double"),
     ("delta_alpha", "0.0", "ERR_DELTA_ALPHA", "double"),
     ("delta_alpha", "1e-170", "ERR_DELTA_ALPHA", "double"),   # delta_alpha^2 underflows
     ("delta_r", "-1.0", "ERR_DELTA_R", "double"),
@@ -64,6 +66,8 @@ BAD_TYPES = [
     ("n", "1.0", "projection.n: expected a non-negative integer, got a number 1.0"),
     ("coupling", '"no"', "plant.coupling: expected true or false, got a string 'no'"),
     ("disturbance_force", "[0.6, -0.4, false]", "plant.disturbance_force: expected 3 numbers"),
+    ("eps_alpha", "[0.3, 0.3]", "projection.eps_alpha: expected a number or 3 numbers"),
+    ("eps_alpha", '"0.3"', "projection.eps_alpha: expected a number or 3 numbers"),
 ]
 
 

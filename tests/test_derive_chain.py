@@ -37,7 +37,7 @@ def test_omega_d_dot_matches_finite_differences_of_a_trajectory(cfg, sym):
     d1 = cfg.values["delta_a"] + cfg.values["k_theta"]
     direction = np.array([0.6, -0.48, 0.64]) / np.linalg.norm([0.6, -0.48, 0.64])
     y0s = [np.concatenate([[0.5, -0.3, -0.2], [0.2, 0.1, -0.4], random_attitude(), theta1_0])
-           for theta1_0 in (0.2 * direction, (d1 + 0.6 * cfg.values["eps_alpha"]) * direction)]
+           for theta1_0 in (0.2 * direction, (d1 + 0.6 * cfg.values["eps_alpha"][0]) * direction)]
     worst, compared = omega_d_fd_vs_ad(inputs, s, par, t, circle_reference(t),
                                        np.array([0.4, -0.3, 0.25]), y0s, 3.0, 5e-4,
                                        every=14, dense=400)

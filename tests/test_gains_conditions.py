@@ -88,7 +88,7 @@ def test_58_59_are_attained_by_an_explicit_admissible_point(thm):
     Kp = G.K_p_35(v)
     U, s, Vt = np.linalg.svd(Kp)
     u1, v1 = U[:, 0], Vt[0]
-    rho1 = v["delta_a"] + v["k_theta"] + v["eps_alpha"]
+    rho1 = v["delta_a"] + v["k_theta"] + v["eps_alpha"][0]   # theta1_hat's margin
     Kv = v["kv"] + v["k_theta"]
     # direction of u1 chosen with a non-positive z component so that z^T r'' <= delta_rz holds
     d = u1 if u1[2] <= 0 else -u1
@@ -141,9 +141,9 @@ def Delta_matrices_numpy(cfg, eps_q):
     g, kv, kth = v["gravity"], v["kv"], v["k_theta"]
     Kp = v["k1"] * np.linalg.inv(v["Gamma_v"])
     mub = cfg.bounds["delta_r"] + v["delta_a"] + np.linalg.svd(Kp, compute_uv=False)[0] + kv \
-        + 2 * kth + v["eps_alpha"]
+        + 2 * kth + v["eps_alpha"][0]
     mu3 = v["k1"] * np.linalg.norm(np.linalg.inv(v["Gamma_v"])[2]) + kv + 2 * kth + \
-        v["delta_a"] + cfg.bounds["delta_rz"] + v["eps_alpha"]
+        v["delta_a"] + cfg.bounds["delta_rz"] + v["eps_alpha"][0]
     dm, ub = g - mu3, g + mub
     Dv = kv * v["Gamma_v"] - v["gamma_q"] * kv**2 * eps_q / dm**2 * np.eye(3)
     Dq = v["K_q"] - (2 * math.sqrt(2) * kv * ub / dm
@@ -201,7 +201,9 @@ VIOLATIONS = [
     ("sign.gamma_theta1", lambda c: c.replace(gamma_theta1=-1.0)),
     ("sign.gamma_theta2", lambda c: c.replace(gamma_theta2=0.0)),
     ("sign.gamma_theta3", lambda c: c.replace(gamma_theta3=0.0)),
-    ("sign.eps_alpha", lambda c: c.replace(eps_alpha=0.0)),
+    ("sign.eps_alpha[0]", lambda c: c.replace(eps_alpha=0.0)),
+    ("sign.eps_alpha[1]", lambda c: c.replace(eps_alpha=[0.1, -0.1, 0.1])),
+    ("sign.eps_alpha[2]", lambda c: c.replace(eps_alpha=[0.1, 0.1, 0.0])),
     ("sign.delta_alpha", lambda c: c.replace(delta_alpha=0.0)),
     ("spd.inertia", lambda c: c.replace(inertia=NOT_SPD * 0.01)),
     ("spd.inertia", lambda c: c.replace(inertia=ASYM * 0.01)),

@@ -28,9 +28,11 @@ def test_header_has_every_field_and_no_plant(tmp_path):
     text = out.read_text()
     cfg = config.load(CONFIGS / "crazyflie.toml")
     vals = dict(re.findall(r"p->(\S+) = VTOLGEN_R\(([^)]*)\);", text))
-    n_cfg = sum(1 if f.shape == () else 9 for f in CONFIG.fields)
+    n_cfg = sum(f.size for f in CONFIG.fields)
     assert len(vals) == n_cfg + 3 + 5        # cfg, delta_r/rz, dt_max, the 5 limits
     assert float(vals["cfg.mass"]) == cfg.values["mass"]
+    # one projection margin per estimate (24)
+    assert [float(vals[f"cfg.eps_alpha[{i}]"]) for i in range(3)] == cfg.values["eps_alpha"].tolist()
     assert float(vals["dt_max"]) == 0.01
     assert float(vals["thrust_max"]) == actuator_limits(cfg).c_values()[1] > 0
     assert "static void vtolgen_cf_default_params(vtolgen_rt_params *p)" in text

@@ -87,7 +87,7 @@ int main(void)
   p.cfg.k1 = 2; p.cfg.kv = 2; p.cfg.k_theta = 0.5;
   for (i = 0; i < 3; i++) { p.cfg.Gamma_v[i][i] = 1; p.cfg.K_q[i][i] = 8; p.cfg.K_w[i][i] = 0.25; }
   p.cfg.gamma_q = 1; p.cfg.gamma_theta1 = 1; p.cfg.gamma_theta2 = 0.5; p.cfg.gamma_theta3 = 0.005;
-  p.cfg.delta_a = 2; p.cfg.delta_b = 0.2; p.cfg.eps_alpha = 0.3; p.cfg.delta_alpha = 0.1;
+  p.cfg.delta_a = 2; p.cfg.delta_b = 0.2; p.cfg.eps_alpha[0] = p.cfg.eps_alpha[1] = p.cfg.eps_alpha[2] = 0.3; p.cfg.delta_alpha = 0.1;
   p.delta_r = 1.5; p.delta_rz = 1.5; p.dt_max = 0.05;
   if (vtolgen_rt_init(&c, &p) != VTOLGEN_RT_OK) return 2;
   memset(&x, 0, sizeof x); x.q[0] = 1;

@@ -51,7 +51,10 @@ META = {
     "gamma_theta3": ("gains", "", 0, INF, "adaptation gain of (70), > 0"),
     "delta_a": ("projection", "m/s^2", 0, "g", "bound on ||F_d|| / m (Assumption 2), 0 < delta_a < g"),
     "delta_b": ("projection", "N m", 0, INF, "bound on eps_M ||F_d|| (Assumption 2), > 0"),
-    "eps_alpha": ("projection", "", 0, INF, "projection margin (24), > 0"),
+    "eps_alpha": ("projection", ("m/s^2", "m/s^2", "N m"), 0, INF,
+                  ("projection margin (24) of theta1_hat (51), > 0; enters (59)",
+                   "projection margin (24) of theta2_hat (69), > 0",
+                   "projection margin (24) of theta3_hat (70), > 0")),
     "delta_alpha": ("projection", "", 0, INF, "projection smoothing (26), > 0"),
     "drag": ("vehicle", "1/s", -INF, INF, "extension (a drag build only): D of v' = ... - D v, "
              "NED; D + D^T positive semi-definite"),
@@ -127,7 +130,10 @@ def rows(cfg):
             elo, ehi = lo, hi
             if len(f.shape) == 2 and sub[1] == sub[4] and lo == -INF:  # diagonal of an SPD matrix
                 elo = 0.0
-            out.append((group, f.name + suffix, member + sub, index, unit, elo, ehi, doc))
+            # a vector of mixed units (eps_alpha) gives its unit and doc per component
+            eunit = unit[k] if isinstance(unit, tuple) else unit
+            edoc = doc[k] if isinstance(doc, tuple) else doc
+            out.append((group, f.name + suffix, member + sub, index, eunit, elo, ehi, edoc))
             index += 1
     return out
 

@@ -22,7 +22,7 @@ Rules that exist only here, because the C cannot see them:
                     is what makes (65) exist.
   ERR_ESTIMATES     (also a C code: a non-finite estimate) for `vtolgen eval`, which takes the
                     estimates as input, also an estimate outside its projection ball
-                    ||theta_i_hat|| <= delta_i + eps_alpha (Section IV): the runtime never holds
+                    ||theta_i_hat|| <= delta_i + eps_alpha[i] (Section IV): the runtime never holds
                     one (its adaptation clips into the ball), the theorem says nothing there.
 """
 import json
@@ -51,7 +51,7 @@ STATUS = {
     "ERR_GAMMA_THETA3": (22, "gamma_theta3 > 0 (66)"),
     "ERR_DELTA_A": (23, "0 < delta_a < g (Assumption 2)"),
     "ERR_DELTA_B": (24, "delta_b > 0 (Assumption 2)"),
-    "ERR_EPS_ALPHA": (25, "eps_alpha > 0 (26)"),
+    "ERR_EPS_ALPHA": (25, "eps_alpha[i] > 0 (24), all three margins"),
     "ERR_DELTA_ALPHA": (26, "delta_alpha > 0 (26), delta_alpha^2 not subnormal"),
     "ERR_DELTA_R": (27, "delta_r > 0, finite (Assumption 1)"),
     "ERR_DELTA_RZ": (28, "0 < delta_rz < g, finite (Assumption 1)"),
@@ -101,7 +101,7 @@ _ORDER = [("mass", "ERR_MASS", "pos"), ("gravity", "ERR_GRAVITY", "pos"),
           ("gamma_q", "ERR_GAMMA_Q", "pos"), ("gamma_theta1", "ERR_GAMMA_THETA1", "pos"),
           ("gamma_theta2", "ERR_GAMMA_THETA2", "pos"),
           ("gamma_theta3", "ERR_GAMMA_THETA3", "pos"), ("delta_a", "ERR_DELTA_A", "below_g"),
-          ("delta_b", "ERR_DELTA_B", "pos"), ("eps_alpha", "ERR_EPS_ALPHA", "pos"),
+          ("delta_b", "ERR_DELTA_B", "pos"), ("eps_alpha", "ERR_EPS_ALPHA", "pos_all"),
           ("delta_alpha", "ERR_DELTA_ALPHA", "pos"), ("delta_r", "ERR_DELTA_R", "pos"),
           ("delta_rz", "ERR_DELTA_RZ", "rz")]
 
@@ -175,7 +175,8 @@ def check_projection_n(n, where=None):
 
 def mu_d3_bar_59(values, delta_rz, dtype=np.float64):
     """(59): mu_d3_bar = k_1 ||z^T Gamma_v^-1|| + k_v + 2 k_theta + delta_a + delta_rz + eps_alpha,
-    k_1 ||z^T Gamma_v^-1|| being the third row of K_p = k_1 Gamma_v^-1 (as the runtime)."""
+    k_1 ||z^T Gamma_v^-1|| being the third row of K_p = k_1 Gamma_v^-1 (as the runtime), and
+    eps_alpha the margin of theta1_hat (eps_alpha[0]): (58)-(59) bound ||theta1_hat|| in mu_d."""
     v = {k: np.asarray(values[k], dtype=dtype) for k in ("k1", "Gamma_v", "kv", "k_theta",
                                                          "delta_a", "eps_alpha")}
     with np.errstate(all="ignore"):
@@ -184,7 +185,7 @@ def mu_d3_bar_59(values, delta_rz, dtype=np.float64):
         except np.linalg.LinAlgError:
             return dtype(np.nan)
         return dtype(np.linalg.norm(row)) + v["kv"] + dtype(2) * v["k_theta"] + v["delta_a"] \
-            + dtype(delta_rz) + v["eps_alpha"]
+            + dtype(delta_rz) + v["eps_alpha"].reshape(-1)[0]
 
 
 def derived_constants(values, n):
@@ -225,6 +226,8 @@ def check_config(cfg, precision="double", dt_max=None, where=None):
                 bad = f"{field} = {_show(v)} is {why}"
         elif kind == "below_g" and not (np.isfinite(v) and v > 0 and v < g):
             bad = f"{field} = {_show(v)}, g = {_show(g)}"
+        elif kind == "pos_all" and not np.all(np.isfinite(v) & (v > 0)):
+            bad = f"{field} = {_show(v)}"
         elif kind == "nonneg" and not (np.isfinite(v) and v >= 0):
             bad = f"{field} = {_show(v)}"
         elif kind == "rz" and not (np.isfinite(v) and v > 0 and v < g):
@@ -238,8 +241,8 @@ def check_config(cfg, precision="double", dt_max=None, where=None):
     if not mu3 < g:
         raise ValidationError(
             "ERR_MU_D3_BAR", f"mu_d3_bar = k_1 ||z^T Gamma_v^-1|| + k_v + 2 k_theta + delta_a + "
-            f"delta_rz + eps_alpha = {float(mu3):.6g} >= g = {float(g):.6g} (lower k1, kv, "
-            f"k_theta, delta_a, delta_rz or eps_alpha)", f"{path}: (59)" if path else "(59)")
+            f"delta_rz + eps_alpha[0] = {float(mu3):.6g} >= g = {float(g):.6g} (lower k1, kv, "
+            f"k_theta, delta_a, delta_rz or eps_alpha[0], the margin of theta1_hat)", f"{path}: (59)" if path else "(59)")
     if dt_max is None:
         dt_max = (getattr(cfg, "runtime", None) or {}).get("dt_max")
     if dt_max is not None and not (math.isfinite(dt_max) and dt_max > 0):
@@ -252,8 +255,8 @@ def check_config(cfg, precision="double", dt_max=None, where=None):
         bad = [f.name for f in DERIVED.fields
                if not np.all(np.isfinite(DERIVED.unpack(par)[f.name]))]
         raise ValidationError("ERR_DERIVED", f"{', '.join(bad)} overflow {precision} (k_alpha_i: "
-                              f"k_alpha of (24), 1 / (2 (eps_alpha^2 + 2 eps_alpha delta_i)^(n+1)"
-                              f" delta_i^2))", path)
+                              f"k_alpha of (24), 1 / (2 (eps_i^2 + 2 eps_i delta_i)^(n+1)"
+                              f" delta_i^2), eps_i = eps_alpha[i])", path)
     if not DERIVED.unpack(par)["delta_alpha_sq"] >= np.finfo(dtype).tiny:
         raise ValidationError("ERR_DELTA_ALPHA", f"delta_alpha^2 = "
                               f"{float(DERIVED.unpack(par)['delta_alpha_sq']):.3g} underflows {precision}",
@@ -330,7 +333,7 @@ def check_step_inputs(x, est, ref, cfg, precision="double", where=None):
     """The step guards of vtolgen_rt_step on one evaluation point, in their order (ERR_STATE,
     ERR_SETPOINT, ERR_QUAT_NORM), then the estimates (ERR_ESTIMATES: finite and inside their
     balls). Returns x with q normalized, as the runtime does."""
-    from vtolgen.derive.params import projection_radii
+    from vtolgen.derive.params import projection_bounds
     x, est, ref = (np.asarray(a, dtype=np.float64) for a in (x, est, ref))
     _bounded(x, STATE_KEYS, "ERR_STATE", where, precision)
     _bounded(ref, SETPOINT_KEYS, "ERR_SETPOINT", where, precision)
@@ -341,10 +344,8 @@ def check_step_inputs(x, est, ref, cfg, precision="double", where=None):
     x[6:10] /= qn
     if not np.all(np.isfinite(est)):
         raise ValidationError("ERR_ESTIMATES", "an estimate is not finite", where)
-    radii = projection_radii(cfg.values)
-    for (key, _), d, k in zip(ESTIMATE_KEYS, radii, range(3)):
+    for (key, _), bound, k in zip(ESTIMATE_KEYS, projection_bounds(cfg.values), range(3)):
         nrm = float(np.linalg.norm(est[3 * k:3 * k + 3]))
-        bound = d + cfg.values["eps_alpha"]
         if not nrm <= bound:
             raise ValidationError("ERR_ESTIMATES", f"||{key}|| = {nrm:.6g} > delta + eps_alpha "
                                   f"= {bound:.6g}: outside its projection ball (Section IV; the "

@@ -161,8 +161,8 @@ LOG_ADD(LOG_UINT32, nFailed, &g_cf.n_failed)
 LOG_GROUP_STOP(vtolgen)
 
 /**
- * Gains of the vtolgen controller (the paper's symbols); write apply = 1 to validate and use
- * them (applyStatus: 0 accepted, else the vtolgen_rt_status of the first refused parameter).
+ * Gains and projection margins of the vtolgen controller (the paper's symbols); write
+ * apply = 1 to validate and use them (applyStatus: 0 accepted, else the vtolgen_rt_status of the first refused parameter).
  */
 PARAM_GROUP_START(vtolgen)
 /** @brief Vehicle mass (kg) */
@@ -193,7 +193,13 @@ PARAM_ADD(PARAM_FLOAT, gTh1, &g_staged.cfg.gamma_theta1)
 PARAM_ADD(PARAM_FLOAT, gTh2, &g_staged.cfg.gamma_theta2)
 /** @brief gamma_theta3 of (70) */
 PARAM_ADD(PARAM_FLOAT, gTh3, &g_staged.cfg.gamma_theta3)
-/** @brief Write 1 to validate and apply the gains above */
+/** @brief Projection margin (24) of theta1_hat (m/s^2); enters (59) */
+PARAM_ADD(PARAM_FLOAT, epsTh1, &g_staged.cfg.eps_alpha[0])
+/** @brief Projection margin (24) of theta2_hat (m/s^2) */
+PARAM_ADD(PARAM_FLOAT, epsTh2, &g_staged.cfg.eps_alpha[1])
+/** @brief Projection margin (24) of theta3_hat (N m) */
+PARAM_ADD(PARAM_FLOAT, epsTh3, &g_staged.cfg.eps_alpha[2])
+/** @brief Write 1 to validate and apply the gains and margins above */
 PARAM_ADD(PARAM_UINT8, apply, &g_apply)
 /** @brief Result of the last apply (0: accepted) */
 PARAM_ADD(PARAM_UINT8 | PARAM_RONLY, applyStatus, &g_apply_status)

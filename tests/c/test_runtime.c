@@ -161,10 +161,13 @@ static void test_mu_d3_bar_59(tio_counts *c)
   vtolgen_test_params(&prm);
   memcpy(prm.cfg.Gamma_v, G, sizeof G);
   gamma_row3_inverse(G, y);
-  rest = prm.cfg.kv + VTOLGEN_R(2.0) * prm.cfg.k_theta + prm.cfg.delta_a + prm.cfg.eps_alpha;
+  /* one margin per estimate: (59) reads theta1_hat's, the others must not enter */
+  prm.cfg.eps_alpha[1] = VTOLGEN_R(0.7);
+  prm.cfg.eps_alpha[2] = VTOLGEN_R(0.05);
+  rest = prm.cfg.kv + VTOLGEN_R(2.0) * prm.cfg.k_theta + prm.cfg.delta_a + prm.cfg.eps_alpha[0];
   expect = prm.cfg.k1 * norm3(y) + rest + prm.delta_rz;
   tio_check(c, VTOLGEN_FABS(vtolgen_rt_mu_d3_bar(&prm) - expect) <= TOL * expect, "mu_d3_bar_59",
-            "k1 ||z^T Gamma_v^-1|| + kv + 2 k_theta + delta_a + delta_rz + eps_alpha");
+            "k1 ||z^T Gamma_v^-1|| + kv + 2 k_theta + delta_a + delta_rz + eps_alpha[0]");
   /* the bound mu_d3_bar < g decides, on both sides of g (delta_rz itself stays < g) */
   prm.delta_rz = prm.cfg.gravity - (expect - prm.delta_rz) - VTOLGEN_R(1e-3);
   tio_check(c, vtolgen_rt_init(&rt, &prm) == VTOLGEN_RT_OK, "mu_d3_bar_59", "just below g: accepted");
@@ -176,7 +179,7 @@ static void test_mu_d3_bar_59(tio_counts *c)
 /* One bad parameter at a time: (mutation id, value) -> expected status. */
 enum { M_MASS, M_GRAV, M_INERTIA_ASYM, M_INERTIA_INDEF, M_INERTIA_NAN, M_INERTIA_SINGULAR,
        M_K1, M_KV, M_KTH, M_GV_ASYM, M_GV_INDEF, M_KQ_INDEF, M_KQ_ASYM, M_KW_INDEF, M_KW_NAN,
-       M_GQ, M_GTH1, M_GTH2, M_GTH3, M_DA, M_DB, M_EPS, M_DAL, M_DR, M_DRZ, M_MU, M_DTMAX,
+       M_GQ, M_GTH1, M_GTH2, M_GTH3, M_DA, M_DB, M_EPS, M_EPS2, M_EPS3, M_DAL, M_DR, M_DRZ, M_MU, M_DTMAX,
        M_DERIVED, M_TMIN, M_TMAX, M_TQ };
 
 static void mutate(vtolgen_rt_params *p, int id, vtolgen_real v)
@@ -207,7 +210,9 @@ static void mutate(vtolgen_rt_params *p, int id, vtolgen_real v)
   case M_GTH3: cf->gamma_theta3 = v; break;
   case M_DA: cf->delta_a = v; break;
   case M_DB: cf->delta_b = v; break;
-  case M_EPS: cf->eps_alpha = v; break;
+  case M_EPS: cf->eps_alpha[0] = v; break;
+  case M_EPS2: cf->eps_alpha[1] = v; break;
+  case M_EPS3: cf->eps_alpha[2] = v; break;
   case M_DAL: cf->delta_alpha = v; break;
   case M_DR: p->delta_r = v; break;
   case M_DRZ: p->delta_rz = v; break;
@@ -254,7 +259,9 @@ static void test_init_rejects_each_requirement(tio_counts *c)
     {M_DA, g, VTOLGEN_RT_ERR_DELTA_A, "delta_a = g"},
     {M_DA, g + ONE, VTOLGEN_RT_ERR_DELTA_A, "delta_a > g"},
     {M_DB, ZERO, VTOLGEN_RT_ERR_DELTA_B, "delta_b 0"},
-    {M_EPS, ZERO, VTOLGEN_RT_ERR_EPS_ALPHA, "eps_alpha 0"},
+    {M_EPS, ZERO, VTOLGEN_RT_ERR_EPS_ALPHA, "eps_alpha[0] 0"},
+    {M_EPS2, -VTOLGEN_R(0.1), VTOLGEN_RT_ERR_EPS_ALPHA, "eps_alpha[1] < 0"},
+    {M_EPS3, ZERO, VTOLGEN_RT_ERR_EPS_ALPHA, "eps_alpha[2] 0"},
     {M_DAL, -VTOLGEN_R(0.1), VTOLGEN_RT_ERR_DELTA_ALPHA, "delta_alpha < 0"},
     {M_DR, -VTOLGEN_R(0.1), VTOLGEN_RT_ERR_DELTA_R, "delta_r < 0"},
     {M_DR, nan, VTOLGEN_RT_ERR_DELTA_R, "delta_r NaN"},
@@ -523,8 +530,8 @@ static void test_output_overflow(tio_counts *c)
   expect_rejected(c, &rt, &x, &ref, VTOLGEN_R(0.01), VTOLGEN_RT_ERR_OUTPUT, "ERR_OUTPUT");
 }
 
-/* Section 4: ||theta_i|| <= delta_i + eps_alpha after every step, even when dt theta_dot
- * would throw the Euler step far outside. */
+/* Section 4: ||theta_i|| <= delta_i + eps_alpha[i] after every step, even when dt theta_dot
+ * would throw the Euler step far outside (three different margins: each ball its own). */
 static void test_clip_keeps_ball(tio_counts *c)
 {
   vtolgen_rt rt;
@@ -540,10 +547,13 @@ static void test_clip_keeps_ball(tio_counts *c)
   prm.cfg.gamma_theta1 = prm.cfg.gamma_theta2 = VTOLGEN_R(1e4);
   prm.cfg.gamma_theta3 = VTOLGEN_R(1e3);
   prm.dt_max = VTOLGEN_R(0.1);
+  prm.cfg.eps_alpha[0] = VTOLGEN_R(0.25);
+  prm.cfg.eps_alpha[1] = VTOLGEN_R(0.5);
+  prm.cfg.eps_alpha[2] = VTOLGEN_R(0.02);
   vtolgen_rt_init(&rt, &prm);
-  radius[0] = prm.cfg.delta_a + prm.cfg.k_theta + prm.cfg.eps_alpha;
-  radius[1] = prm.cfg.delta_a + prm.cfg.eps_alpha;
-  radius[2] = prm.cfg.delta_b + prm.cfg.eps_alpha;
+  radius[0] = prm.cfg.delta_a + prm.cfg.k_theta + prm.cfg.eps_alpha[0];
+  radius[1] = prm.cfg.delta_a + prm.cfg.eps_alpha[1];
+  radius[2] = prm.cfg.delta_b + prm.cfg.eps_alpha[2];
   for (k = 0; k < 200; ++k) {
     sample_state(&r, &x, &ref, VTOLGEN_R(3.0));
     vtolgen_rt_get_estimates(&rt, &e0);
@@ -622,7 +632,7 @@ static void test_estimates_api(tio_counts *c)
   }
   tio_check(c, vtolgen_rt_set_estimates(&rt, &e) == VTOLGEN_RT_OK, "estimates", "set");
   vtolgen_rt_get_estimates(&rt, &got);
-  tio_check(c, norm3(got.theta1) <= prm.cfg.delta_a + prm.cfg.k_theta + prm.cfg.eps_alpha
+  tio_check(c, norm3(got.theta1) <= prm.cfg.delta_a + prm.cfg.k_theta + prm.cfg.eps_alpha[0]
             && norm3(got.theta1) > prm.cfg.delta_a + prm.cfg.k_theta, "estimates", "outside: clipped onto the sphere");
   tio_check(c, memcmp(got.theta2, e.theta2, sizeof e.theta2) == 0
             && memcmp(got.theta3, e.theta3, sizeof e.theta3) == 0, "estimates", "inside: kept");
@@ -634,9 +644,9 @@ static void test_estimates_api(tio_counts *c)
     vtolgen_real r2;
     int ok = 1, t;
     sp.cfg.delta_a = VTOLGEN_R(0.03125);
-    sp.cfg.eps_alpha = VTOLGEN_R(0.009375);
+    sp.cfg.eps_alpha[0] = sp.cfg.eps_alpha[1] = sp.cfg.eps_alpha[2] = VTOLGEN_R(0.009375);
     sp.cfg.k_theta = VTOLGEN_R(0.0625);
-    r2 = sp.cfg.delta_a + sp.cfg.eps_alpha;
+    r2 = sp.cfg.delta_a + sp.cfg.eps_alpha[1];
     ok &= vtolgen_rt_init(&small, &sp) == VTOLGEN_RT_OK;
     for (t = 0; t < 2; ++t) {
       memset(&h, 0, sizeof h);

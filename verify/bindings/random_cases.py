@@ -8,7 +8,7 @@ the paper's cases draw exactly the numbers they drew before the heading existed.
 """
 import numpy as np
 
-from vtolgen.derive.params import projection_radii
+from vtolgen.derive.params import projection_margins, projection_radii
 
 
 def _in_ball(rng, radius_lo, radius_hi):
@@ -50,8 +50,8 @@ def random_case(rng, cfg, active_share=0.4, heading=False):
     x = np.concatenate([ref[0:3] + rng.normal(0, 1.5, 3), ref[3:6] + rng.normal(0, 1.5, 3),
                         q, rng.normal(0, 1.5, 3)])
     act = rng.uniform(size=3) < active_share
-    est = np.concatenate([random_estimate(rng, d, v["eps_alpha"], a)
-                          for d, a in zip(projection_radii(v), act)])
+    est = np.concatenate([random_estimate(rng, d, e, a)
+                          for d, e, a in zip(projection_radii(v), projection_margins(v), act)])
     return x, est, ref
 
 

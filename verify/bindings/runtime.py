@@ -23,7 +23,7 @@ step(state, setpoint, dt) -> (status, outputs): status is the C status name ("OK
 "ERR_DT", "ERR_SINGULAR", ...; see the header), outputs a float64 copy of the C outputs,
 which on an error status are the header's defined fallback (hover thrust m g, zero torque),
 never NaN. The C step integrates the estimates itself: explicit Euler over dt, then the
-radial clip to ||theta_i|| <= (delta_i + eps_alpha)(1 - 8 eps_machine) with delta_1 =
+radial clip to ||theta_i|| <= (delta_i + eps_alpha[i])(1 - 8 eps_machine) with delta_1 =
 delta_a + k_theta, delta_2 = delta_a, delta_3 = delta_b (header, section 4). `euler_clip`
 below is that scheme in numpy, for simulators that integrate outside the runtime.
 
@@ -100,11 +100,12 @@ def rt_params_vector(cfg, dt_max):
 
 def clip_radii(cfg, dtype=np.float64):
     """rho_1..3 of the header's section 4, computed in `dtype` as the C does."""
-    v = {k: dtype(cfg.values[k]) for k in ("delta_a", "k_theta", "delta_b", "eps_alpha")}
+    v = {k: dtype(cfg.values[k]) for k in ("delta_a", "k_theta", "delta_b")}
+    e = np.asarray(cfg.values["eps_alpha"], dtype=np.float64).astype(dtype)
     keep = dtype(1) - dtype(CLIP_SHRINK_EPS) * np.finfo(dtype).eps
-    return np.array([(v["delta_a"] + v["k_theta"] + v["eps_alpha"]) * keep,
-                     (v["delta_a"] + v["eps_alpha"]) * keep,
-                     (v["delta_b"] + v["eps_alpha"]) * keep], dtype=dtype)
+    return np.array([(v["delta_a"] + v["k_theta"] + e[0]) * keep,
+                     (v["delta_a"] + e[1]) * keep,
+                     (v["delta_b"] + e[2]) * keep], dtype=dtype)
 
 
 def euler_clip(est, est_dot, dt, rho):

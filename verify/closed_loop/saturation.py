@@ -19,7 +19,7 @@ Scenarios (verify/closed_loop/scenarios.py, wind and disturbance torque on):
                    LIMIT_FRACTION of delta_r (Assumption 1 at its edge)
 Numbers per run: final ||p~||, time after which ||p~|| < 1 cm, RMS ||p~||, the share of
 saturated samples, the largest and the final ||theta1_hat - theta_a||, the largest
-||theta_i_hat|| relative to its bound delta_i + eps_alpha.
+||theta_i_hat|| relative to its bound delta_i + eps_alpha[i].
 """
 import argparse
 import dataclasses

@@ -45,7 +45,7 @@ The default config violates (62)-(63) (it is tuned for practical response): the 
 shows both.
 
 Theorem 1 verdicts (`theorem1_verdicts`): p~ -> 0 (final ||p~|| below 1 cm and a time after
-which it stays below 1 cm), ||theta_i_hat|| < delta_i + eps_alpha at every sample,
+which it stays below 1 cm), ||theta_i_hat|| < delta_i + eps_alpha[i] at every sample,
 theta1_hat -> theta_a (final ||theta1_hat - theta_a|| below THETA1_TOL of ||theta_a||), the heading
 error (extension: twist of Q minus psi, sim.heading_error) -> 0 (final below HEADING_TOL_DEG), and in
 the continuous setting with the coupling off, V2 of (66) nonincreasing within the integration

@@ -34,7 +34,7 @@ from vtolgen.derive import chain
 from vtolgen.derive.actuators import actuator_limits
 
 from vtolgen.verify.closed_loop import plant as plant_mod
-from vtolgen.derive.params import projection_radii
+from vtolgen.derive.params import projection_bounds as params_projection_bounds
 
 from vtolgen.verify.bindings.backends import SINGULAR_TOL
 from vtolgen.verify.bindings.runtime import clip_radii, euler_clip
@@ -57,8 +57,9 @@ class SimulationError(RuntimeError):
 # --- the adaptive controller ---------------------------------------------------------------
 
 def projection_bounds(cfg):
-    """delta_i + eps_alpha: the bounds ||theta_i_hat|| < delta_i + eps_alpha of Section IV."""
-    return tuple(d + cfg.values["eps_alpha"] for d in projection_radii(cfg.values))
+    """delta_i + eps_alpha[i]: the bounds ||theta_i_hat|| < delta_i + eps_alpha[i] of Section IV
+    (one margin per estimate; derive/params.py projection_bounds)."""
+    return params_projection_bounds(cfg.values)
 
 
 def discrete_adaptation(est, rates, dt, rho):

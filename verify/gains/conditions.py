@@ -4,9 +4,9 @@ Section V of the paper scatters the conditions under which Theorem 1 holds:
   Assumption 1  ||r''|| <= delta_r, z_hat^T r'' < delta_rz < g           ([bounds])
   Assumption 2  ||theta_a|| = ||F_d|| / m < delta_a < g,
                 ||theta_b|| = eps_M ||F_d|| < delta_b                      ([plant] vs [projection])
-  (58)          mu_d_bar  = delta_r + delta_a + ||K_p|| + k_v + 2 k_theta + eps_alpha
+  (58)          mu_d_bar  = delta_r + delta_a + ||K_p|| + k_v + 2 k_theta + eps_alpha_1
   (59)          mu_d3_bar = k_1 ||z_hat^T Gamma_v^-1|| + k_v + 2 k_theta + delta_a + delta_rz
-                            + eps_alpha < g,   delta_mud = g - mu_d3_bar > 0
+                            + eps_alpha_1 < g,   delta_mud = g - mu_d3_bar > 0
   thrust        delta_mud <= u_t <= u_t_bar = g + mu_d_bar
   (60)          ||Phi(mu_d)||_F <= sqrt(2) / delta_mud
   (62)          Delta_v = k_v Gamma_v - (gamma_q k_v^2 eps_q / delta_mud^2) I > 0
@@ -27,6 +27,12 @@ picks the eps_q where the two relative margins lambda_min(Delta_v) / lambda_min(
 and lambda_min(Delta_q) / lambda_min(K_q) are equal, which maximizes the smaller one, and
 reports it with the interval of eps_q for which both hold (empty: (62)-(63) cannot hold).
 Norms of matrices are spectral (induced 2-norms); ||.|| of a vector is Euclidean.
+The paper has one projection margin epsilon_alpha; this project has one per estimate
+(eps_alpha[0..2], derive/params.py projection_margins). Each place uses the margin the proof
+uses there: (58), (59) and everything after them bound mu_d of (35), which holds theta1_hat,
+so they use eps_alpha_1 = eps_alpha[0], the margin of theta1_hat's ball (51) (delta_a + k_theta
++ eps_alpha_1); the margins of theta2_hat (69) and theta3_hat (70) enter no condition of
+Theorem 1 (only their signs, (24)). With one margin for all three it is the paper's (58)-(59).
 """
 import functools
 import math
@@ -113,23 +119,29 @@ def K_v_35(v):
 
 
 def rho_theta1(v):
-    """Radius the projection of (51) keeps theta1_hat in: delta_a + k_theta + eps_alpha."""
-    return v["delta_a"] + v["k_theta"] + v["eps_alpha"]
+    """Radius the projection of (51) keeps theta1_hat in: delta_a + k_theta + eps_alpha_1."""
+    return v["delta_a"] + v["k_theta"] + eps_alpha_1(v)
+
+
+def eps_alpha_1(v):
+    """The margin of theta1_hat's projection (51), eps_alpha[0]: the epsilon_alpha of (58)-(59)."""
+    return float(np.asarray(v["eps_alpha"], dtype=float).reshape(-1)[0])
 
 
 def mu_d_bar_58(cfg):
-    """(58): mu_d_bar = delta_r + delta_a + ||K_p|| + k_v + 2 k_theta + eps_alpha."""
+    """(58): mu_d_bar = delta_r + delta_a + ||K_p|| + k_v + 2 k_theta + eps_alpha_1."""
     v = cfg.values
     return (cfg.bounds["delta_r"] + v["delta_a"] + np.linalg.norm(K_p_35(v), 2) + v["kv"]
-            + 2 * v["k_theta"] + v["eps_alpha"])
+            + 2 * v["k_theta"] + eps_alpha_1(v))
 
 
 def mu_d3_bar_59(cfg):
-    """(59): mu_d3_bar = k_1 ||z^T Gamma_v^-1|| + k_v + 2 k_theta + delta_a + delta_rz + eps_alpha."""
+    """(59): mu_d3_bar = k_1 ||z^T Gamma_v^-1|| + k_v + 2 k_theta + delta_a + delta_rz
+    + eps_alpha_1."""
     v = cfg.values
     zG = np.linalg.norm(np.linalg.inv(np.asarray(v["Gamma_v"], dtype=float))[2, :])
     return (v["k1"] * zG + v["kv"] + 2 * v["k_theta"] + v["delta_a"] + cfg.bounds["delta_rz"]
-            + v["eps_alpha"])
+            + eps_alpha_1(v))
 
 
 def delta_mud(cfg):
@@ -196,7 +208,7 @@ def eps_q_choice(cfg):
 def _admissible_nlp():
     """The admissible set of mu_d (35): mu_d = r'' - theta1_hat - K_p z(p~) - K_v z(v~) with
     ||r''|| <= delta_r, z^T r'' <= delta_rz (Assumption 1), ||theta1_hat|| <= delta_a + k_theta +
-    eps_alpha (projection of (51)), ||z(p~)||, ||z(v~)|| <= 1 (29), all independent: 12 variables.
+    eps_alpha_1 (projection of (51)), ||z(p~)||, ||z(v~)|| <= 1 (29), all independent: 12 variables.
     Returns (variables, parameters, mu_d, u_t, ||Phi||_F^2, constraints)."""
     w = ca.SX.sym("w", 12)
     r2, th, e, zv = w[0:3], w[3:6], w[6:9], w[9:12]
@@ -318,10 +330,14 @@ def evaluate(cfg, max_thrust=None, extremes=True):
                            ("gamma_theta1", "(48)", "gamma_theta1 > 0"),
                            ("gamma_theta2", "(66)", "gamma_theta2 > 0"),
                            ("gamma_theta3", "(66)", "gamma_theta3 > 0"),
-                           ("eps_alpha", "(24)", "eps_alpha > 0"),
                            ("delta_alpha", "(26)", "delta_alpha > 0")]:
         rows.append(_row(f"sign.{key}", eq, label, v[key], ">", 0.0, "condition",
                          scale=v[key] if v[key] else 1.0))
+    # the projection margins (24), one per estimate (theta1_hat, theta2_hat: m/s^2;
+    # theta3_hat: N m): a row for each, named as the runtime reports them
+    for i, e in enumerate(np.asarray(v["eps_alpha"], dtype=float).reshape(-1)):
+        rows.append(_row(f"sign.eps_alpha[{i}]", "(24)", f"eps_alpha[{i}] > 0 (theta{i + 1}_hat)",
+                         float(e), ">", 0.0, "condition", scale=float(e) if e else 1.0))
     for key, eq, label in [("inertia", "(6)", "I_b = I_b^T > 0"),
                            ("Gamma_v", "(35)", "Gamma_v = Gamma_v^T > 0"),
                            ("K_q", "(56)", "K_q = K_q^T > 0"),

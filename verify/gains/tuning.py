@@ -39,8 +39,9 @@ g_v leaves it alone; k_v, k_theta, Gamma_v = g_v I, K_q and K_w diagonal with eq
 entries, gamma_q, gamma_theta1..3), lexicographic on (condition violation, manoeuvre
 violation, -sigma); the simulation runs only for a
 candidate that would improve on the best so far. [vehicle], [plant], [bounds] and [projection]
-(delta_a, delta_b: what the user knows of the disturbance; eps_alpha, delta_alpha, n) are the
-user's and are kept.
+(delta_a, delta_b: what the user knows of the disturbance; the margins eps_alpha, one per
+estimate, delta_alpha, n) are the user's and are kept; the conditions read the margin of
+theta1_hat, eps_alpha[0], the one (58)-(59) use (verify/gains/conditions.py).
 """
 import math
 from dataclasses import dataclass, field

@@ -79,7 +79,9 @@ def audit_configs(base=None):
                   K_q=[[4.2, -0.3, 0.9], [-0.3, 11.0, 0.7], [0.9, 0.7, 6.3]],
                   K_w=[[0.41, 0.05, -0.02], [0.05, 0.33, 0.0], [-0.02, 0.0, 0.26]],
                   gamma_q=2.7, gamma_theta1=0.35, gamma_theta2=0.8, gamma_theta3=0.02,
-                  delta_a=1.4, eps_alpha=0.2, delta_alpha=0.3),
+                  # one projection margin per estimate (24), all different: a margin
+                  # used at the wrong projection shows as a mismatch
+                  delta_a=1.4, eps_alpha=[0.2, 0.35, 0.05], delta_alpha=0.3),
     }
     out = []
     for label, spec in specs.items():

@@ -129,9 +129,9 @@ def lyapunov_config(base):
 def _alpha23(e):
     P = e["P"]
     a2 = paper.alpha_23(e["theta2"], P["delta_a"], paper.tau_theta2_69(e["g_Od"], e["Omega_tilde"], P),
-                        P["eps_alpha"], P["delta_alpha"], P["n"])
+                        P["eps_alpha2"], P["delta_alpha"], P["n"])
     a3 = paper.alpha_23(e["theta3"], P["delta_b"], paper.tau_theta3_70(e["R"], e["Omega_tilde"]),
-                        P["eps_alpha"], P["delta_alpha"], P["n"])
+                        P["eps_alpha3"], P["delta_alpha"], P["n"])
     return a2, a3
 
 

@@ -60,10 +60,10 @@ def paper_step(P, X, E, Rf):
     torque = (-P["gq"] * q_tilde + pp.mv(pp.S(Om), pp.mv(Ib, Om)) - pp.mv(pp.S(zb) @ R, th3)
               + pp.mv(Ib, f_Od + pp.mv(g_Od, th2)) - pp.mv(P["Kw"], Om_tilde))            # (68)
     tau_2 = pp.tau_theta2_69(g_Od, Om_tilde, P)
-    th2_dot = P["gth2"] * (tau_2 + pp.alpha_23(th2, P["delta_a"], tau_2, P["eps_alpha"],
+    th2_dot = P["gth2"] * (tau_2 + pp.alpha_23(th2, P["delta_a"], tau_2, P["eps_alpha2"],
                                                P["delta_alpha"], P["n"]))             # (69)
     tau_3 = pp.tau_theta3_70(R, Om_tilde)
-    th3_dot = P["gth3"] * (tau_3 + pp.alpha_23(th3, P["delta_b"], tau_3, P["eps_alpha"],
+    th3_dot = P["gth3"] * (tau_3 + pp.alpha_23(th3, P["delta_b"], tau_3, P["eps_alpha3"],
                                                P["delta_alpha"], P["n"]))             # (70)
     fields = {"u_t": u_t[:, None], "thrust": P["m"] * u_t[:, None], "torque": torque,
               "theta1_dot": th1_dot, "theta2_dot": th2_dot, "theta3_dot": th3_dot, "q_d": Q_d,

@@ -90,7 +90,11 @@ def paper_params(values, n):
         "gq": v["gamma_q"], "gth1": v["gamma_theta1"], "gth2": v["gamma_theta2"],
         "gth3": v["gamma_theta3"],
         "delta_a": v["delta_a"], "delta_b": v["delta_b"],
-        "eps_alpha": v["eps_alpha"], "delta_alpha": v["delta_alpha"], "n": int(n),
+        # epsilon_alpha of (24): the paper has one for the three projections; this project one
+        # per estimate (derive/params.py projection_margins), equal in the paper's case
+        "eps_alpha1": float(v["eps_alpha"][0]), "eps_alpha2": float(v["eps_alpha"][1]),
+        "eps_alpha3": float(v["eps_alpha"][2]),
+        "delta_alpha": v["delta_alpha"], "n": int(n),
     }
 
 
@@ -347,7 +351,7 @@ def tau2_50(v_tilde, f_v1, Phi, q_tilde, P):
 
 def theta1_dot_51(theta1, tau2, P):
     """(51): theta1_hat' = gamma_theta1 (tau2 + alpha(theta1_hat, delta_a + k_theta, tau2))."""
-    a = alpha_23(theta1, P["delta_a"] + P["kth"], tau2, P["eps_alpha"], P["delta_alpha"], P["n"])
+    a = alpha_23(theta1, P["delta_a"] + P["kth"], tau2, P["eps_alpha1"], P["delta_alpha"], P["n"])
     return P["gth1"] * (tau2 + a), a
 
 
@@ -398,15 +402,17 @@ def V1_dot_57(theta1_tilde, v_tilde, q_tilde, Omega_tilde, Phi, W1, W2, alpha1, 
 
 def mu_d_bar_58(P, delta_r):
     """(58): mu_d_bar = delta_r + delta_a + ||K_p|| + k_v + 2 k_theta + eps_alpha
-    (the printed "<=" taken as the definition; ||.|| the spectral norm)."""
+    (the printed "<=" taken as the definition; ||.|| the spectral norm; eps_alpha: the margin
+    of theta1_hat, whose ball ||theta1_hat|| < delta_a + k_theta + eps_alpha bounds mu_d)."""
     return (delta_r + P["delta_a"] + np.linalg.norm(P["Kp"], 2) + P["kv"] + 2 * P["kth"]
-            + P["eps_alpha"])
+            + P["eps_alpha1"])
 
 
 def mu_d3_bar_59(P, delta_rz):
-    """(59): mu_d3_bar = k_1 ||z_hat^T Gamma_v^-1|| + k_v + 2 k_theta + delta_a + delta_rz + eps_alpha."""
+    """(59): mu_d3_bar = k_1 ||z_hat^T Gamma_v^-1|| + k_v + 2 k_theta + delta_a + delta_rz + eps_alpha
+    (eps_alpha: theta1_hat's margin, as in (58))."""
     return (P["k1"] * np.linalg.norm(Z_HAT @ np.linalg.inv(P["Gv"])) + P["kv"] + 2 * P["kth"]
-            + P["delta_a"] + delta_rz + P["eps_alpha"])
+            + P["delta_a"] + delta_rz + P["eps_alpha1"])
 
 
 def Phi_frobenius_60(u_t, mu_d3, g):
@@ -662,7 +668,7 @@ def f_alpha_83(theta1, tau2, theta1_dot, f_tau2, eta1_dot, P):
     read theta1_hat'; and "eta2 - theta1_hat tau2" without the transpose, ill-formed, read
     theta1_hat^T tau2 as in (84)]"""
     th0, n = theta_0_83(P), P["n"]
-    ka = k_alpha_24(th0, P["eps_alpha"], n)
+    ka = k_alpha_24(th0, P["eps_alpha1"], n)
     e1 = eta1_25(theta1, th0, n)
     e2 = eta2_26(theta1, tau2, P["delta_alpha"])
     s = dot(theta1, tau2)
@@ -673,7 +679,7 @@ def f_alpha_83(theta1, tau2, theta1_dot, f_tau2, eta1_dot, P):
 def g_alpha_84(theta1, tau2, g_tau2, P):
     """(84): g_alpha = -k_alpha eta1 eta2 / (eta2 - theta1_hat^T tau2) theta1_hat theta1_hat^T g_tau2."""
     th0, n = theta_0_83(P), P["n"]
-    ka = k_alpha_24(th0, P["eps_alpha"], n)
+    ka = k_alpha_24(th0, P["eps_alpha1"], n)
     e1 = eta1_25(theta1, th0, n)
     e2 = eta2_26(theta1, tau2, P["delta_alpha"])
     return -ka * sm(e1 * e2 / (e2 - dot(theta1, tau2))) * (outer(theta1, theta1) @ g_tau2)

@@ -39,7 +39,7 @@ checks: the config and every line with the rules of the C runtime, named by its 
   (runtime/vtolgen_runtime.h): ERR_MASS ... ERR_MU_D3_BAR for the config; ERR_STATE,
   ERR_SETPOINT (a non-finite component or one above 1e6), ERR_QUAT_NORM (| ||q|| - 1 | > 1e-3;
   closer quaternions are normalized) for a line; ERR_ESTIMATES for an estimate outside its
-  projection ball ||theta_i|| <= delta_i + eps_alpha. A duplicate, missing or unknown key is
+  projection ball ||theta_i|| <= delta_i + eps_alpha[i]. A duplicate, missing or unknown key is
   refused too.
 exit status: 0 every line evaluated; 2 a bad config or line (line number, status and key on
   stderr; the lines before it were answered), or generated code that cannot run the config.

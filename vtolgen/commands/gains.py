@@ -237,9 +237,15 @@ def toml_of(cfg):
             "gains": ["k1", "kv", "k_theta", "Gamma_v", "K_q", "K_w", "gamma_q", "gamma_theta1",
                       "gamma_theta2", "gamma_theta3"],
             "projection": ["delta_a", "delta_b", "eps_alpha", "delta_alpha"]}
+    def value_of(k):
+        x = v[k]
+        if k == "eps_alpha":   # the projection margins: one number in the paper's case
+            e = [float(y) for y in np.asarray(x, dtype=float).reshape(-1)]
+            return val(e[0]) if len(set(e)) == 1 else "[" + ", ".join(val(y) for y in e) + "]"
+        return val(x)
     for sec, keys in secs.items():
         lines.append(f"[{sec}]")
-        lines += [f"{k} = {val(v[k])}" for k in keys]
+        lines += [f"{k} = {value_of(k)}" for k in keys]
         if sec == "vehicle":
             lines += [f"{k} = {val(x)}" for k, x in (cfg.limits or {}).items()]
             if cfg.motors is not None:

@@ -114,7 +114,7 @@ def _print_summary(summary, out=None):
         yn = lambda b: "yes" if b else "NO"
         out.write("  Theorem 1:\n")
         out.write(f"    p~ -> 0 (below 1 cm to the end): {yn(t['p_converged'])}\n")
-        out.write("    ||theta_i_hat|| < delta_i + eps_alpha: " + yn(t["est_inside_bound"]) + " (max "
+        out.write("    ||theta_i_hat|| < delta_i + eps_alpha_i: " + yn(t["est_inside_bound"]) + " (max "
                   + ", ".join(f"{a:.3g} < {b:.3g}" for a, b in zip(t["max_est_norm"], t["est_bound"])) + ")\n")
         rel = t["theta1_rel_error"]
         out.write(f"    theta1_hat -> theta_a: {yn(t['theta1_converged'])} (final error "

@@ -678,10 +678,10 @@ void vtolgen_handc_derive(const vtolgen_config *cfg, vtolgen_derived *par)
   par->gamma_theta3 = cfg->gamma_theta3;
   par->k_theta_over_gamma_theta1 = cfg->k_theta / cfg->gamma_theta1;
   par->delta1_sq = d1 * d1;
-  par->k_alpha1 = k_alpha_24(d1, cfg->eps_alpha);
+  par->k_alpha1 = k_alpha_24(d1, cfg->eps_alpha[0]);
   par->delta2_sq = cfg->delta_a * cfg->delta_a;
-  par->k_alpha2 = k_alpha_24(cfg->delta_a, cfg->eps_alpha);
+  par->k_alpha2 = k_alpha_24(cfg->delta_a, cfg->eps_alpha[1]);
   par->delta3_sq = cfg->delta_b * cfg->delta_b;
-  par->k_alpha3 = k_alpha_24(cfg->delta_b, cfg->eps_alpha);
+  par->k_alpha3 = k_alpha_24(cfg->delta_b, cfg->eps_alpha[2]);
   par->delta_alpha_sq = cfg->delta_alpha * cfg->delta_alpha;
 }

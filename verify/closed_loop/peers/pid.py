@@ -11,8 +11,8 @@ structure of PX4's multicopter position and attitude controllers), written by us
 No derivative terms (D = 0), no body-rate feedforward, no gyroscopic compensation: a flight
 stack's defaults. Anti-windup: conditional integration (a component of i_v stops integrating
 while the thrust-vector limit is active and its error would drive further into it) plus clamps
-||i_v|| <= delta_a + eps_alpha (the same prior bound on F_d / m that the adaptive controller's
-projection uses) and |i_w,k| <= delta_b (the bound on the disturbance torque).
+||i_v|| <= delta_a + eps_alpha[1] (the same prior bound on F_d / m that the adaptive controller's
+projection of theta2_hat uses) and |i_w,k| <= delta_b (the bound on the disturbance torque).
 
 Fair tuning (verify/closed_loop/peers/common.py): per axis, the velocity PI and position P are chosen so that
 the linearized translational loop s^3 + K_pv s^2 + (K_pv K_pp + K_iv) s + K_iv K_pp has exactly
@@ -91,7 +91,7 @@ class CascadedPID(PeerBase):
         return cls(v["mass"], v["gravity"], K_pp=[k[1] for k in K], K_pv=[k[0] for k in K],
                    K_iv=[k[2] for k in K], K_att=K_att, K_pr=K_pr,
                    K_ir=[RATE_I_OVER_P * k for k in K_pr],
-                   i_v_max=v["delta_a"] + v["eps_alpha"], i_w_max=v["delta_b"],
+                   i_v_max=v["delta_a"] + float(v["eps_alpha"][1]), i_w_max=v["delta_b"],
                    matched_exactly=all(k[3] for k in K))
 
     def gains(self):

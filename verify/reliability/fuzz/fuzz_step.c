@@ -234,7 +234,9 @@ static void nominal_params(vtolgen_rt_params *p)
   p->cfg.gamma_theta3 = VTOLGEN_R(0.005);
   p->cfg.delta_a = VTOLGEN_R(2.0);
   p->cfg.delta_b = VTOLGEN_R(0.2);
-  p->cfg.eps_alpha = VTOLGEN_R(0.3);
+  p->cfg.eps_alpha[0] = VTOLGEN_R(0.3);
+  p->cfg.eps_alpha[1] = VTOLGEN_R(0.3);
+  p->cfg.eps_alpha[2] = VTOLGEN_R(0.3);
   p->cfg.delta_alpha = VTOLGEN_R(0.1);
   p->delta_r = VTOLGEN_R(1.5);
   p->delta_rz = VTOLGEN_R(1.5);
@@ -293,7 +295,7 @@ static void rd_params(reader *r, const vtolgen_rt_params *prev, vtolgen_rt_param
     c->gamma_theta3 *= f[8];
     c->delta_a *= f[9];
     c->delta_b *= f[9];
-    c->eps_alpha *= f[10];
+    scale_all(c->eps_alpha, 3, f[10]);
     c->delta_alpha *= f[10];
     out->dt_max *= f[11];
   }
@@ -438,9 +440,9 @@ static void check_estimates(const vtolgen_rt *ctl, int op, int st)
   th[0] = ctl->est.theta1;
   th[1] = ctl->est.theta2;
   th[2] = ctl->est.theta3;
-  bound[0] = (long double)c->delta_a + (long double)c->k_theta + (long double)c->eps_alpha;
-  bound[1] = (long double)c->delta_a + (long double)c->eps_alpha;
-  bound[2] = (long double)c->delta_b + (long double)c->eps_alpha;
+  bound[0] = (long double)c->delta_a + (long double)c->k_theta + (long double)c->eps_alpha[0];
+  bound[1] = (long double)c->delta_a + (long double)c->eps_alpha[1];
+  bound[2] = (long double)c->delta_b + (long double)c->eps_alpha[2];
   for (i = 0; i < 3; ++i) {
     long double n;
     for (j = 0; j < 3; ++j)
@@ -449,13 +451,13 @@ static void check_estimates(const vtolgen_rt *ctl, int op, int st)
     if (n > g_fuzz_stats.worst_ratio * bound[i]) g_fuzz_stats.worst_ratio = n / bound[i];
     if (!(n <= bound[i])) {
       fprintf(stderr,
-              "theta%d_hat = (%.17Lg, %.17Lg, %.17Lg), norm %.21Lg > delta + eps_alpha = "
+              "theta%d_hat = (%.17Lg, %.17Lg, %.17Lg), norm %.21Lg > delta + eps_alpha_i = "
               "%.21Lg (clip radius rho = %.17Lg; delta_a %.17Lg, k_theta %.17Lg, delta_b "
-              "%.17Lg, eps_alpha %.17Lg)\n",
+              "%.17Lg, eps_alpha_i %.17Lg)\n",
               i + 1, (long double)th[i][0], (long double)th[i][1], (long double)th[i][2], n,
               bound[i], (long double)ctl->rho[i], (long double)c->delta_a,
-              (long double)c->k_theta, (long double)c->delta_b, (long double)c->eps_alpha);
-      fail("I4: ||theta_i_hat|| > delta_i + eps_alpha", op, st);
+              (long double)c->k_theta, (long double)c->delta_b, (long double)c->eps_alpha[i]);
+      fail("I4: ||theta_i_hat|| > delta_i + eps_alpha_i", op, st);
     }
   }
 }

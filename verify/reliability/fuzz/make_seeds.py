@@ -141,7 +141,7 @@ def set_hemisphere(delta_h):
 
 
 PARAMS_NOMINAL = b"\x00"
-N_PRM = 57  # VTOLGEN_RT_PARAMS_SIZE: 49 config fields + delta_r, delta_rz, dt_max + 5 limits
+N_PRM = 59  # VTOLGEN_RT_PARAMS_SIZE: 51 config fields + delta_r, delta_rz, dt_max + 5 limits
 
 
 def params_fields(changes):
@@ -158,9 +158,10 @@ def params_groups(*factors_16ths):
 
 # field indices of vtolgen_rt_params (flat): mass 0, gravity 1, inertia 2..10, k1 11, kv 12,
 # k_theta 13, Gamma_v 14..22, K_q 23..31, K_w 32..40, gamma_q 41, gamma_theta1..3 42..44,
-# delta_a 45, delta_b 46, eps_alpha 47, delta_alpha 48, delta_r 49, delta_rz 50, dt_max 51,
-# thrust_min 52, thrust_max 53, torque_max 54..56 (actuator limits, extension; 0 = off)
-MASS, GRAVITY, INERTIA01, DELTA_A, DT_MAX = 0, 1, 3, 45, 51
+# delta_a 45, delta_b 46, eps_alpha 47..49 (one margin per estimate), delta_alpha 50,
+# delta_r 51, delta_rz 52, dt_max 53, thrust_min 54, thrust_max 55, torque_max 56..58
+# (actuator limits, extension; 0 = off)
+MASS, GRAVITY, INERTIA01, DELTA_A, DT_MAX = 0, 1, 3, 45, 53
 
 
 def seeds():

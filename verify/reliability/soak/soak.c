@@ -227,9 +227,9 @@ static int run_closed_loop(const soak_scenario *sc, const options *opt)
     }
   }
   /* delta_i + eps_alpha of the parameters in force (rounded to vtolgen_real), summed in double */
-  bound[0] = (double)prm.cfg.delta_a + (double)prm.cfg.k_theta + (double)prm.cfg.eps_alpha;
-  bound[1] = (double)prm.cfg.delta_a + (double)prm.cfg.eps_alpha;
-  bound[2] = (double)prm.cfg.delta_b + (double)prm.cfg.eps_alpha;
+  bound[0] = (double)prm.cfg.delta_a + (double)prm.cfg.k_theta + (double)prm.cfg.eps_alpha[0];
+  bound[1] = (double)prm.cfg.delta_a + (double)prm.cfg.eps_alpha[1];
+  bound[2] = (double)prm.cfg.delta_b + (double)prm.cfg.eps_alpha[2];
 
   memset(&P, 0, sizeof P);
   P.m = sc->prm[0];
