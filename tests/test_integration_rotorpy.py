@@ -108,6 +108,60 @@ def test_drag_feedforward_feeds_only_the_reference_derivatives():
             VtolgenController(cfg, qp, drag=bad)
 
 
+def test_drag_model_option_is_the_drag_build():
+    """drag_mode="model" (the drag extension in the design model) runs a drag build with D
+    mapped ENU -> NED; D = 0 there is the paper's controller bit for bit (the D = 0 drag build
+    computes the default build's numbers); a non-zero D changes the command; a bad mode or D
+    is refused."""
+    from vtolgen.verify.bindings.runtime import Runtime
+    cfg = config_mod.load(CONFIGS / "hummingbird.toml")
+    qp = F.vehicle_params("hummingbird")
+    rng = np.random.default_rng(6)
+    state = {"x": rng.normal(size=3) * 0.1, "v": rng.normal(size=3) * 0.5,
+             "q": np.array([0.05, -0.02, 0.1, 0.99]) / np.linalg.norm([0.05, -0.02, 0.1, 0.99]),
+             "w": rng.normal(size=3) * 0.1}
+    flat = {k: rng.normal(size=3) * 0.2 for k in ("x", "x_dot", "x_ddot", "x_dddot", "x_ddddot")}
+    plain = VtolgenController(cfg, qp).update(0.0, state, flat)
+    zero_ctl = VtolgenController(cfg, qp, drag=[0.0, 0.0, 0.0], drag_mode="model")
+    assert zero_ctl.rt.cfg.drag is not None and zero_ctl.drag is None
+    zero = zero_ctl.update(0.0, state, flat)
+    assert plain["cmd_thrust"] == zero["cmd_thrust"]
+    assert np.array_equal(plain["cmd_moment"], zero["cmd_moment"])
+    D = np.array([[0.4, 0.05, 0.0], [0.0, 0.5, 0.0], [0.0, 0.0, 0.8]])       # ENU
+    ctl = VtolgenController(cfg, qp, drag=D, drag_mode="model")
+    np.testing.assert_array_equal(ctl.rt.cfg.drag, [[0.5, 0.0, 0.0], [0.05, 0.4, 0.0],
+                                                    [0.0, 0.0, 0.8]])           # NED
+    out = ctl.update(0.0, state, flat)
+    assert out["cmd_thrust"] != plain["cmd_thrust"]
+    # the same numbers as the drag build's runtime called directly with the NED D
+    direct = Runtime(cfg.replace(drag=ctl.rt.cfg.drag), "double", dt_max=0.05,
+                     generated=F.drag_build_folder(cfg.n))
+    x = np.concatenate([state["x"], state["v"], state["q"], state["w"]])
+    ref = np.concatenate([flat[k] for k in ("x", "x_dot", "x_ddot", "x_dddot", "x_ddddot")]
+                         + [[0.0, 0.0, 0.0]])
+    st, cmd, _ = direct.step_enu_flu(x, ref, ctl.dt0)
+    assert st == "OK" and float(cmd[0]) == out["cmd_thrust"]
+    with pytest.raises(ValueError, match="drag_mode"):
+        VtolgenController(cfg, qp, drag=D, drag_mode="both")
+    with pytest.raises(ValueError, match="drag"):
+        VtolgenController(cfg, qp, drag=[-0.1, 0.4, 0.8], drag_mode="model")
+
+
+def test_short_circle_with_the_drag_model_in_rotorpy():
+    """3 s of the drag circle on rotorpy's hummingbird (rotor drag on, motor lag, 500 Hz) with
+    the drag extension in the design model (D from rotorpy's rotor drag): every step OK, no
+    saturated motor command after the first second, and a smaller error at 3 s than the
+    paper's law in the same flight."""
+    cfg = config_mod.load(CONFIGS / "hummingbird.toml")
+    model = F.fly("hummingbird", "circle-drag", "vtolgen-drag-model", cfg, duration=3.0)
+    paper = F.fly("hummingbird", "circle-drag", "vtolgen", cfg, duration=3.0)
+    m, p = model["metrics"], paper["metrics"]
+    print("circle with drag, error at 3 s: drag model", m["err_final_m"], "paper's law",
+          p["err_final_m"])
+    assert m["completed"] and m["saturated_samples_after_1s"] == 0
+    assert m["err_final_m"] < p["err_final_m"]
+
+
 def test_disturbed_multirotor_adds_the_force_and_its_lever_torque():
     """DisturbedMultirotor's state derivative minus rotorpy's own: F / m in v' and
     I^-1 ((0, 0, -eps_M) x R^T F) in w', at a tilted attitude; rotation_matrix is scipy's."""
@@ -139,7 +193,8 @@ def test_report_table_marks_each_controller_and_saturation():
     res = []
     for v in R.VEHICLES:
         for s in F.SCENARIOS:
-            kinds = R.CONTROLLERS + (("vtolgen-drag",) if s == "circle-drag" else ())
+            kinds = R.CONTROLLERS + (("vtolgen-drag", "vtolgen-drag-model")
+                                     if s == "circle-drag" else ())
             for c in kinds:
                 m = {"err_10s_m": 0.2, "err_final_m": 3e-3 if c != "se3" else 2e-8,
                      "time_to_1cm_s": 7.04 if c != "se3" else None,
@@ -152,6 +207,8 @@ def test_report_table_marks_each_controller_and_saturation():
     assert len(lines) == 2 + len(R.VEHICLES) * len(F.SCENARIOS)
     hover = next(x for x in lines if "crazyflie" in x and "hover" in x)
     assert "= vtolgen (r' = 0)" in hover and "20 cm / 3 mm / 7.0 s" in hover
-    assert "2e-08 m / —" in hover
+    assert "not flown" in hover and "2e-08 m / —" in hover
     far = next(x for x in lines if "crazyflie" in x and "2 m away" in x)
-    assert far.endswith("| 0 / = / 5 |")
+    assert far.endswith("| 0 / = / — / 5 |")
+    circle = next(x for x in lines if "crazyflie" in x and "circle" in x)
+    assert circle.count("20 cm / 3 mm / 7.0 s") == 3 and circle.endswith("| 0 / 0 / 0 / 0 |")

@@ -23,12 +23,21 @@ term (D positive semi-definite): the drag along the reference is cancelled inste
 left to theta1_hat, which cannot follow a disturbance that turns with the reference.
 Assumption 1 then bounds r2 + D r1. With drag=None the reference is passed as given (the
 paper's controller).
+
+Drag in the design model (an EXTENSION beyond the paper, docs/drag-extension.md):
+`drag=D, drag_mode="model"` flies the drag extension of derive/chain.py instead, the design
+model v' = mu + theta_a - D v derived by AD (mu_d gains + D v: the drag of the actual velocity,
+not only of the reference's, is cancelled; the tuning function and Omega_d' carry it). D is
+given in rotorpy's ENU world frame and mapped to NED (D_NED = T D T^T, T the ENU <-> NED swap);
+the code is a drag build generated into build/ on first use (verify/bindings/cbuild.py
+drag_build), the reference is passed as given.
 """
 from pathlib import Path
 
 import numpy as np
 
 from vtolgen.derive import config as config_mod
+from vtolgen.verify.bindings.cbuild import drag_build
 from vtolgen.verify.bindings.runtime import Runtime
 
 from .vehicle import allocation
@@ -43,25 +52,47 @@ class VtolgenController:
 
     config: a vtolgen config (path or loaded Config) whose [vehicle] matches the simulated
     vehicle; quad_params: rotorpy's vehicle parameter dict (optional: motor commands);
-    precision "double" or "float"; dt_max: the runtime's largest accepted step (s)."""
+    precision "double" or "float"; dt_max: the runtime's largest accepted step (s); drag: a
+    known linear drag D (1/s, ENU; 3 diagonal entries or 3x3) used as drag_mode says:
+    "feedforward" (the reference reshaped, the paper's law) or "model" (the drag extension in
+    the design model, its own generated build)."""
 
-    def __init__(self, config, quad_params=None, precision="double", dt_max=0.05, drag=None):
+    DRAG_MODES = ("feedforward", "model")
+
+    def __init__(self, config, quad_params=None, precision="double", dt_max=0.05, drag=None,
+                 drag_mode="feedforward"):
         self.cfg = config if not isinstance(config, (str, Path)) else config_mod.load(config)
-        self.rt = Runtime(self.cfg, precision, dt_max=dt_max)
+        if drag_mode not in self.DRAG_MODES:
+            raise ValueError(f"drag_mode: expected one of {', '.join(self.DRAG_MODES)}, got "
+                             f"{drag_mode!r}")
+        self.drag = None
+        self.drag_mode = drag_mode
+        D = None if drag is None else self._drag_matrix(drag)
+        generated = None
+        if D is not None and drag_mode == "model":   # the drag extension (module docstring)
+            from vtolgen import validation
+            T = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])   # ENU <-> NED
+            self.cfg = self.cfg.replace(drag=T @ D @ T.T)
+            validation.check_drag(self.cfg.drag, where="drag")
+            generated = drag_build(self.cfg.n)
+        elif D is not None:
+            self.drag = D
+        self.rt = Runtime(self.cfg, precision, dt_max=dt_max, generated=generated)
         self.dt0 = 1.0 / float((self.cfg.runtime or {}).get("rate_hz") or 500.0)
         self.alloc = allocation(quad_params) if quad_params is not None else None
         self.k_eta = quad_params["k_eta"] if quad_params is not None else None
         self.t_last = None
         self.last_status = None
-        self.drag = None
-        if drag is not None:
-            D = np.asarray(drag, dtype=float)
-            D = np.diag(D) if D.shape == (3,) else D
-            if D.shape != (3, 3) or not np.all(np.isfinite(D)) or \
-                    np.min(np.linalg.eigvalsh(0.5 * (D + D.T))) < 0:
-                raise ValueError(f"drag: expected a positive semi-definite 3x3 matrix or 3 "
-                                 f"diagonal entries >= 0 (1/s), got {drag!r}")
-            self.drag = D
+
+    @staticmethod
+    def _drag_matrix(drag):
+        D = np.asarray(drag, dtype=float)
+        D = np.diag(D) if D.shape == (3,) else D
+        if D.shape != (3, 3) or not np.all(np.isfinite(D)) or \
+                np.min(np.linalg.eigvalsh(0.5 * (D + D.T))) < 0:
+            raise ValueError(f"drag: expected a positive semi-definite 3x3 matrix or 3 "
+                             f"diagonal entries >= 0 (1/s), got {drag!r}")
+        return D
 
     def reset(self):
         """Estimates to zero and the clock forgotten (a new flight)."""

@@ -12,7 +12,8 @@ vehicle's default motor time constant; controller at the simulation rate, 500 Hz
                 (norm 2.0 m)
 Controllers: vtolgen (the paper's controller, C runtime), vtolgen-drag (the same with the drag
 feedforward extension of controller.py, D from rotorpy's rotor drag coefficients:
-rotor_drag), se3 (rotorpy's SE3Control with its shipped gains).
+rotor_drag), vtolgen-drag-model (the drag extension in the design model, same D, its own
+generated build: docs/drag-extension.md), se3 (rotorpy's SE3Control with its shipped gains).
 Metrics: the position error at 10 s and at the end, the time after which it stays below 1 cm,
 and the samples after the first second whose commanded rotor speeds leave the vehicle's range
 (rotor_speed_min .. rotor_speed_max): a saturated command.
@@ -81,14 +82,23 @@ def rotor_drag(qp):
     return np.array([qp["k_d"], qp["k_d"], qp["k_z"]]) * w
 
 
+def drag_build_folder(n):
+    """The generated drag build vtolgen-drag-model runs (verify/bindings/cbuild.py)."""
+    from vtolgen.verify.bindings.cbuild import drag_build
+    return drag_build(n)
+
+
 def make_controller(kind, qp, cfg):
     if kind == "vtolgen":
         return VtolgenController(cfg, qp)
     if kind == "vtolgen-drag":
         return VtolgenController(cfg, qp, drag=rotor_drag(qp))
+    if kind == "vtolgen-drag-model":
+        return VtolgenController(cfg, qp, drag=rotor_drag(qp), drag_mode="model")
     if kind == "se3":
         return SE3Control(qp)
-    raise ValueError(f"unknown controller {kind!r} (vtolgen, vtolgen-drag or se3)")
+    raise ValueError(f"unknown controller {kind!r} (vtolgen, vtolgen-drag, vtolgen-drag-model "
+                     f"or se3)")
 
 
 def fly(vehicle, scen, kind, cfg, duration=30.0, rate=500.0):

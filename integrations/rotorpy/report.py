@@ -4,7 +4,8 @@ Flies every scenario of flights.py on rotorpy's crazyflie and hummingbird (their
 time constants, aerodynamics on, 500 Hz) with vtolgen (configs/crazyflie.toml,
 configs/hummingbird.toml) and with rotorpy's SE3Control (its shipped gains), and the circle
 also with vtolgen plus the drag feedforward extension (on the hover references r' = 0, so that
-controller is the plain one, bit for bit, and is not flown again), 30 s each, in
+controller is the plain one, bit for bit, and is not flown again) and with the drag extension
+in the design model (docs/drag-extension.md; flown on the circle only), 30 s each, in
 `--jobs` worker processes; writes results.json, comparison.md and rotorpy-comparison.png to
 --out and, with --update-docs, the table and the plot into docs/simulation.md (between the
 rotorpy markers) and docs/img/.
@@ -56,7 +57,8 @@ def _one(job):
 
 def run_all(duration, jobs):
     work = [(v, s, c, duration) for v in VEHICLES for s in F.SCENARIOS for c in CONTROLLERS]
-    work += [(v, "circle-drag", "vtolgen-drag", duration) for v in VEHICLES]
+    work += [(v, "circle-drag", c, duration) for v in VEHICLES
+             for c in ("vtolgen-drag", "vtolgen-drag-model")]
     if jobs > 1:
         with ProcessPoolExecutor(jobs) as ex:
             return list(ex.map(_one, work))
@@ -74,17 +76,18 @@ def _mm(x):
 def table(results, duration):
     by = {(r["vehicle"], r["scenario"], r["controller"]): r for r in results}
     lines = ["| vehicle | scenario | vtolgen (paper's law): error at 10 s / at %g s / below 1 cm "
-             "after | vtolgen + drag feedforward (extension) | rotorpy SE3Control | saturated "
-             "samples after 1 s (vtolgen / +drag / SE3) |" % duration,
-             "|---|---|---|---|---|---|"]
+             "after | vtolgen + drag feedforward (extension) | vtolgen + drag in the design "
+             "model (extension) | rotorpy SE3Control | saturated samples after 1 s (vtolgen / "
+             "+ff / +model / SE3) |" % duration,
+             "|---|---|---|---|---|---|---|"]
     for v in VEHICLES:
         for s in F.SCENARIOS:
             cells = []
             sat = []
-            for c in ("vtolgen", "vtolgen-drag", "se3"):
+            for c in ("vtolgen", "vtolgen-drag", "vtolgen-drag-model", "se3"):
                 if (v, s, c) not in by:
-                    cells.append("= vtolgen (r' = 0)")
-                    sat.append("=")
+                    cells.append("= vtolgen (r' = 0)" if c == "vtolgen-drag" else "not flown")
+                    sat.append("=" if c == "vtolgen-drag" else "—")
                     continue
                 m = by[(v, s, c)]["metrics"]
                 t1 = "—" if m["time_to_1cm_s"] is None else f"{m['time_to_1cm_s']:.1f} s"
@@ -102,6 +105,7 @@ def plot(results, path):
     fig, axes = plt.subplots(len(VEHICLES), len(F.SCENARIOS), figsize=(13, 6.5), sharex=True)
     style = {"vtolgen": ("C0", "vtolgen (adaptive, C runtime)"),
              "vtolgen-drag": ("C2", "vtolgen + drag feedforward (extension)"),
+             "vtolgen-drag-model": ("C1", "vtolgen + drag in the design model (extension)"),
              "se3": ("C3", "rotorpy SE3Control")}
     for r in results:
         ax = axes[VEHICLES.index(r["vehicle"]), F.SCENARIOS.index(r["scenario"])]

@@ -57,3 +57,21 @@ def shared_library(sources, precision="double", include=(), extra_flags=(), tag=
 def generated_sources(generated=None):
     """The C sources of a generated folder (default: the committed generated/)."""
     return sorted(Path(generated or GENERATED).glob("*.c"))
+
+
+def drag_build(n):
+    """The folder of a drag-extension build (derive/chain.py) for projection order n, generated
+    into build/ on first use and regenerated when derive/ changes (the folder name carries the
+    derivation hash): what a caller passes as `generated` for a config with vehicle.drag."""
+    from vtolgen.derive import generate
+    folder = BUILD / f"generated-drag-n{n}-{generate.derivation_hash()[:16]}"
+    if (folder / "manifest.json").exists():
+        return folder
+    BUILD.mkdir(exist_ok=True)
+    tmp = BUILD / f"{folder.name}.tmp{os.getpid()}"
+    generate.write(tmp, n, drag=True)
+    try:
+        tmp.rename(folder)
+    except OSError:            # another process made it first: the same bytes
+        shutil.rmtree(tmp, ignore_errors=True)
+    return folder
