@@ -456,3 +456,31 @@ def test_export_writes_D_for_a_drag_build(drag_dir, tmp_path):
                     *srcs, "-o", str(exe), "-lm"], check=True, capture_output=True)
     out = subprocess.run([str(exe)], capture_output=True, text=True).stdout.split()
     assert out[0] == "OK" and [float.fromhex(x) for x in out[1:]] == [0.45, 0.01, 0.87]
+
+
+# --- the closed loop (the paper's simulator, the plant with -D v) ----------------------------
+
+DRAG_DIAG = (0.45, 0.45, 0.87)   # 1/s: about rotorpy's hummingbird rotor drag at hover
+
+
+def test_closed_loop_with_drag_v2_nonincreasing_and_tracking(cfg, drag_dir):
+    """The drag build in the loop on the plant (3)-(6) with -D v (the config's D): V2 of (66)
+    nonincreasing along the continuous-setting trajectory of the circle in wind (where the
+    local assumptions hold: D v stays small against the margin of (59)), and at 500 Hz the
+    Theorem 1 checks hold, with a smaller late error than the paper's law flying the same
+    drag plant."""
+    from vtolgen.verify.closed_loop import scenarios as S
+    dcfg = cfg.replace(drag=np.diag(DRAG_DIAG))
+    scn = S.get("circle-wind")
+    v2 = S.v2_check(scn, dcfg, rate=500.0, duration=3.0, generated=drag_dir)
+    print("V2 with drag:", {k: v for k, v in v2.items() if k != "result"})
+    assert v2["nonincreasing"] and v2["V2_final"] < 0.7 * v2["V2_initial"]
+    res = S.run(scn, dcfg, "adaptive", duration=20.0, generated=drag_dir)
+    ver = S.theorem1_verdicts(res, dcfg)
+    paper = S.run(scn, cfg, "adaptive", duration=20.0,
+                  plant_overrides={"drag": tuple(map(tuple, np.diag(DRAG_DIAG)))})
+    late = lambda r: float(np.max(np.linalg.norm(r.p_err[r.t >= 15.0], axis=1)))
+    print("circle-wind with drag, late error (15-20 s): drag build", late(res),
+          "paper's law", late(paper), ver["final_error_m"], ver["time_to_1cm_s"])
+    assert ver["p_converged"] and ver["est_inside_bound"] and ver["theta1_converged"]
+    assert late(res) < 0.5 * late(paper)

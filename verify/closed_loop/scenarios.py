@@ -211,16 +211,16 @@ def run(scn, cfg, controller="adaptive", mode="zoh", rate=500.0, duration=None, 
 V2_ROUNDOFF = 1e-12
 
 
-def v2_check(scn, cfg, rate=500.0, duration=None, backend="adaptive-c"):
+def v2_check(scn, cfg, rate=500.0, duration=None, backend="adaptive-c", generated=None):
     """V2 of (66) along the continuous-setting trajectory (controller inside the integrator,
     coupling off), at `rate` and at twice `rate`. The integration error of the coarse run is
     estimated by Richardson: |V2_h - V2_h/2| at the common samples (RK4: the coarse error is
     16/15 of it). Verdict: the largest rise of V2_h over the run is below twice that estimate
-    plus the rounding floor."""
+    plus the rounding floor. generated: the folder of the generated C (e.g. a drag build)."""
     if scn.plant.get("coupling"):
         raise ValueError(f"{scn.name}: the V2 check needs the coupling off (it is in the design model)")
-    coarse = run(scn, cfg, backend, "continuous", rate, duration)
-    fine = run(scn, cfg, backend, "continuous", 2 * rate, duration)
+    coarse = run(scn, cfg, backend, "continuous", rate, duration, generated=generated)
+    fine = run(scn, cfg, backend, "continuous", 2 * rate, duration, generated=generated)
     V = sim.lyapunov_V2_66(coarse, cfg)
     Vf = sim.lyapunov_V2_66(fine, cfg)[::2]
     if Vf.shape != V.shape:
