@@ -484,3 +484,39 @@ def test_closed_loop_with_drag_v2_nonincreasing_and_tracking(cfg, drag_dir):
           "paper's law", late(paper), ver["final_error_m"], ver["time_to_1cm_s"])
     assert ver["p_converged"] and ver["est_inside_bound"] and ver["theta1_converged"]
     assert late(res) < 0.5 * late(paper)
+
+
+@pytest.mark.parametrize("value", ["[-0.1, 0.4, 0.8]", "[[0.1, 1.0, 0], [1.0, 0.1, 0], [0, 0, 0.8]]"])
+def test_bad_drag_same_named_error_in_every_command(tmp_path, capsys, drag_dir, value):
+    """A D that is not positive semi-definite: ERR_DRAG, exit status 2, file and key named, in
+    every front-end that takes a config (eval both backends, with and without --generated, sim,
+    gains, bench, soak, export, generate), and the C init of a drag build names the same."""
+    from vtolgen import validation
+    from vtolgen.cli import main
+    from vtolgen.derive import config as config_mod
+    from vtolgen.paths import DEFAULT_CONFIG
+    from vtolgen.verify.bindings.runtime import Runtime, RuntimeInitError
+    path = tmp_path / "bad.toml"
+    path.write_text(_toml(DEFAULT_CONFIG, f"drag = {value}"))
+    cfg = config_mod.load(path)
+    with pytest.raises(RuntimeInitError) as e:
+        Runtime(cfg, "double", generated=drag_dir)
+    assert e.value.status == "ERR_DRAG"
+    cmds = [["eval", "--config", str(path), "--backend", "c", "--generated", str(drag_dir)],
+            ["eval", "--config", str(path), "--backend", "c"],
+            ["eval", "--config", str(path), "--backend", "casadi"],
+            ["sim", "hover-wind", "--config", str(path), "--duration", "0.02", "--no-progress",
+             "--generated", str(drag_dir)],
+            ["gains", "--config", str(path)],
+            ["bench", "--config", str(path), "--quick"],
+            ["soak", "short", "--config", str(path)],
+            ["export", "--config", str(path), "--out", str(tmp_path / "export.h")],
+            ["generate", "--config", str(path), "--out", str(tmp_path / "gen")]]
+    for argv in cmds:
+        rc = main(argv)
+        err = capsys.readouterr().err
+        assert rc == 2 and ": ERR_DRAG: " in err and f"{path}: vehicle.drag" in err, (argv, err)
+        assert "Traceback" not in err
+    assert not (tmp_path / "export.h").exists() and not (tmp_path / "gen").exists()
+    with pytest.raises(validation.ValidationError, match="ERR_DRAG"):
+        validation.check_config(cfg, "float")
