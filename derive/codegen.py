@@ -42,6 +42,7 @@ _UN = {
 _CALLS = {ca.OP_SIN, ca.OP_COS}  # emitted as library calls on every target
 
 
+
 def c_literal(value):
     """A real literal valid for both builds: VTOLGEN_R(x) pastes an f suffix in float."""
     value = float(value)
@@ -131,40 +132,95 @@ class GeneratedFunction:
             slot[i_out[0]] = len(nodes)
             nodes.append(node)
         nodes, remap = self.share_reciprocals(nodes)
+        outputs = [(acc, remap[n]) for acc, n in outputs]
+        nodes, remap = self.collapse_nested_selects(nodes, [n for _, n in outputs])
         return nodes, [(acc, remap[n]) for acc, n in outputs]
+
+    @staticmethod
+    def collapse_nested_selects(nodes, roots):
+        """if_else_zero(c, if_else_zero(c, a)) (the derivatives of an if_else) ->
+        if_else_zero(c, a): the same number, one operation fewer. The nodes no output needs
+        any more are dropped. Returns the new nodes and the map old index -> new index (of
+        the nodes kept). (Fusing if_else_zero(c, a) + if_else_zero(!c, b) into one select
+        c ? a : b was measured too: -10 x86 but +23 Thumb instructions per step, +16 cycles:
+        not done.)"""
+        fused = list(nodes)
+
+        def iez(n):
+            kind, op, args = fused[n]
+            return args if kind == "op" and op == ca.OP_IF_ELSE_ZERO else None
+
+        for n in range(len(fused)):
+            outer = iez(n)
+            inner = iez(outer[1]) if outer else None
+            if inner and inner[0] == outer[0]:
+                fused[n] = ("op", ca.OP_IF_ELSE_ZERO, inner)
+        live, todo = set(), list(roots)
+        while todo:
+            n = todo.pop()
+            if n not in live:
+                live.add(n)
+                todo += fused[n][2]
+        out, remap = [], {}
+        for n, (kind, op, args) in enumerate(fused):
+            if n in live:
+                remap[n] = len(out)
+                out.append((kind, op, tuple(remap[a] for a in args)))
+        return out, remap
 
     @staticmethod
     def share_reciprocals(nodes):
         """a/b, c/b, 1/b, ... -> r = 1/b once, then a*r, c*r: one division per distinct
-        divisor (returns the new nodes and the map old index -> new index) (a division costs 14 cycles on a Cortex-M4F FPU, a multiplication 1). The
-        result differs from a/b by at most one rounding."""
+        divisor (returns the new nodes and the map old index -> new index) (a division costs
+        14 cycles on a Cortex-M4F FPU, a multiplication 1). The result differs from a/b by at
+        most one rounding. A divisor b + b of a b that is a divisor too (the derivative of
+        sqrt(x) is 1/(2 sqrt(x)), and 1/sqrt(x) is often formed already) has the reciprocal
+        (1/b) * 0.5: exact in binary floating point (halving is), barring subnormals."""
         divisors = {}
         for kind, op, args in nodes:
-            if kind == "op" and op == ca.OP_DIV:
-                divisors[args[1]] = divisors.get(args[1], 0) + 1
-            elif kind == "op" and op == ca.OP_INV:
-                divisors[args[0]] = divisors.get(args[0], 0) + 1
+            if kind == "op" and op in (ca.OP_DIV, ca.OP_INV):
+                divisors[args[-1]] = divisors.get(args[-1], 0) + 1
+        twice = {n: args[0] for n, (kind, op, args) in enumerate(nodes)
+                 if n in divisors and kind == "op" and op == ca.OP_TWICE and args[0] in divisors}
+        for d, b in twice.items():
+            divisors[b] += divisors[d]
         shared = {b for b, count in divisors.items() if count >= 2}
         if not shared:
             return nodes, {n: n for n in range(len(nodes))}
-        out, remap, recip, shared_new = [], {}, {}, set()
+        out, remap, recip, shared_new, half = [], {}, {}, set(), []
+
+        def reciprocal(b):  # b: new index
+            if b not in recip:
+                if b in twice_new:
+                    if not half:
+                        half.append(len(out))
+                        out.append(("const", c_literal(0.5), ()))
+                    r = reciprocal(twice_new[b])
+                    recip[b] = len(out)
+                    out.append(("op", ca.OP_MUL, (r, half[0])))
+                else:
+                    recip[b] = len(out)
+                    out.append(("op", ca.OP_INV, (b,)))
+            return recip[b]
+
+        twice_new = {}
         for n, (kind, op, args) in enumerate(nodes):
             args = tuple(remap[a] for a in args)
             b = args[-1] if args else None
             if kind == "op" and op in (ca.OP_DIV, ca.OP_INV) and b in shared_new:
-                if b not in recip:
-                    recip[b] = len(out)
-                    out.append(("op", ca.OP_INV, (b,)))
+                r = reciprocal(b)
                 if op == ca.OP_INV:
-                    remap[n] = recip[b]
+                    remap[n] = r
                 else:
                     remap[n] = len(out)
-                    out.append(("op", ca.OP_MUL, (args[0], recip[b])))
+                    out.append(("op", ca.OP_MUL, (args[0], r)))
             else:
                 remap[n] = len(out)
                 out.append((kind, op, args))
-            if n in shared:
+            if n in shared or n in twice:
                 shared_new.add(remap[n])
+            if n in twice:
+                twice_new[remap[n]] = remap[twice[n]]
         return out, remap
 
     def schedule(self, nodes, outputs):

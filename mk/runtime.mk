@@ -33,7 +33,7 @@ runtime-test: $(RT_TEST_STEPS)
 $(RT_DIR)/vtolgen_test_params.h: configs/default.toml tests/c/gen_vectors.py vtolgen/commands/export.py vtolgen/export.py $(STAMP)
 	@mkdir -p $(RT_DIR)
 	$(PY) tests/c/gen_vectors.py params $@ --config configs/default.toml
-$(RT_DIR)/golden_vectors.h: configs/default.toml tests/c/gen_vectors.py vtolgen/export.py $(RT_LIB_SRC) $(RT_HDRS) $(STAMP)
+$(RT_DIR)/golden_vectors.h: configs/default.toml tests/c/gen_vectors.py vtolgen/export.py vtolgen/validation.py $(RT_LIB_SRC) $(RT_HDRS) $(STAMP)
 	@mkdir -p $(RT_DIR)
 	$(PY) tests/c/gen_vectors.py golden $@ --config configs/default.toml
 RT_GEN_HDRS := $(RT_DIR)/vtolgen_test_params.h $(RT_DIR)/golden_vectors.h

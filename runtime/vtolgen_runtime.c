@@ -303,6 +303,7 @@ static void commit_params(vtolgen_rt *self, const vtolgen_rt_params *prm,
   self->prm = *prm;
   self->par = *par;
   self->mu_d3_bar = mu_d3_bar;
+  self->kz_bound = norm3_scaled(par->K_p[2]) + VTOLGEN_FABS(par->K_v);
   self->rho[0] = (c->delta_a + c->k_theta + c->eps_alpha[0]) * keep;
   self->rho[1] = (c->delta_a + c->eps_alpha[1]) * keep;
   self->rho[2] = (c->delta_b + c->eps_alpha[2]) * keep;
@@ -421,6 +422,34 @@ vtolgen_rt_status vtolgen_rt_mu_d_35(const vtolgen_rt *self, const vtolgen_state
   return VTOLGEN_RT_OK;
 }
 
+/* The check of section 6 before the generated code runs: u_t > tol_g and c_1 > tol_g for the
+ * mu_d (35) of this step. Fast path (no square root, no division): |z(.)| < 1 in (35) bounds
+ * mu_d3 <= ub = r''_3 - theta1_hat_3 + kz_bound, and ub < g - m with the margin
+ * m = 2 tol_g + 2^-10 (|r''_3| + |theta1_hat_3| + kz_bound + g) gives a = g - mu_d3 > m, hence
+ * u_t >= a > tol_g and c_1 = u_t + a > tol_g for the rounded mu_d as well (the margin's
+ * second term is ~8000 times the rounding error of (35) in float). Otherwise mu_d is formed
+ * and u_t, c_1 tested as they are computed: the same answer either way. */
+static int singular_check_passes(const vtolgen_rt *self, const vtolgen_state *x,
+                                 const vtolgen_reference *ref, vtolgen_real tol_g)
+{
+  const vtolgen_real g = self->prm.cfg.gravity;
+  const vtolgen_real r3 = ref->r_d2[2], t3 = self->est.theta1[2];
+  vtolgen_real mu_d[3], a, u_t;
+  const vtolgen_real ub = (r3 - t3) + self->kz_bound;
+  const vtolgen_real size = (VTOLGEN_FABS(r3) + VTOLGEN_FABS(t3)) + (self->kz_bound + g);
+  if (ub < g - (VTOLGEN_R(2.0) * tol_g + size * VTOLGEN_R(0.0009765625))) return 1;
+  mu_d_35(self, x, ref, mu_d);
+  /* (14); the inputs are bounded by VTOLGEN_RT_INPUT_MAX and the parameters finite, so the
+   * squares cannot overflow in float (an overflow would give Inf and fail at the outputs) */
+  a = g - mu_d[2];
+  u_t = VTOLGEN_SQRT((mu_d[0] * mu_d[0] + mu_d[1] * mu_d[1]) + a * a);
+  /* c_1 of (19) without cancellation, as derive/chain.py c1_19: u_t^2 = mu1^2 + mu2^2 + a^2;
+   * c_1 > tol_g tested without dividing: (mu1^2 + mu2^2) / (u_t - a) > tol_g with
+   * u_t - a > 0 is (mu1^2 + mu2^2) > tol_g (u_t - a) */
+  if (!(u_t > tol_g)) return 0;
+  return a >= ZERO ? (u_t + a > tol_g) : (mu_d[0] * mu_d[0] + mu_d[1] * mu_d[1] > tol_g * (u_t - a));
+}
+
 /* Section 5: the output of every failed step (self NULL or not initialized: no m, g). */
 static vtolgen_rt_status fallback(vtolgen_rt *self, vtolgen_outputs *out,
                                   vtolgen_rt_status st)
@@ -445,7 +474,7 @@ vtolgen_rt_status vtolgen_rt_step(vtolgen_rt *self, const vtolgen_state *state,
                                   const vtolgen_reference *setpoint, vtolgen_real dt,
                                   vtolgen_outputs *out)
 {
-  vtolgen_real qn, mu_d[3], u_t, tol_g, h;
+  vtolgen_real qn, tol_g, h;
   unsigned sat;
   int j;
   if (!self || !state || !setpoint || !out) return fallback(self, out, VTOLGEN_RT_ERR_NULL);
@@ -463,28 +492,16 @@ vtolgen_rt_status vtolgen_rt_step(vtolgen_rt *self, const vtolgen_state *state,
                 + self->x.q[2] * self->x.q[2] + self->x.q[3] * self->x.q[3]);
   if (!(VTOLGEN_FABS(qn - ONE) <= VTOLGEN_RT_QUAT_TOL))
     return fallback(self, out, VTOLGEN_RT_ERR_QUAT_NORM);
-  for (j = 0; j < 4; ++j) self->x.q[j] /= qn;  /* qn >= 1 - 1e-3 */
+  qn = ONE / qn;  /* ||q|| >= 1 - 1e-3: one division, four products (14 cycles each) */
+  for (j = 0; j < 4; ++j) self->x.q[j] *= qn;
   h = self->hemisphere;  /* section 9: the controller is fed h Q (a negation: exact) */
   if (h < ZERO)
     for (j = 0; j < 4; ++j) self->x.q[j] = -self->x.q[j];
 
   /* the extraction singularity (13), before the generated code divides by u_t and c_1 */
   tol_g = VTOLGEN_RT_SINGULAR_TOL * self->prm.cfg.gravity;
-  mu_d_35(self, &self->x, setpoint, mu_d);
-  /* (14); the inputs are bounded by VTOLGEN_RT_INPUT_MAX and the parameters finite, so the
-   * squares cannot overflow in float (an overflow would give Inf and fail at the outputs) */
-  {
-    vtolgen_real a = self->prm.cfg.gravity - mu_d[2];
-    u_t = VTOLGEN_SQRT((mu_d[0] * mu_d[0] + mu_d[1] * mu_d[1]) + a * a);
-  }
-  {  /* c_1 of (19) without cancellation, as derive/chain.py c1_19: u_t^2 = mu1^2 + mu2^2 + a^2;
-      * c_1 > tol_g tested without dividing: (mu1^2 + mu2^2) / (u_t - a) > tol_g with
-      * u_t - a > 0 is (mu1^2 + mu2^2) > tol_g (u_t - a) */
-    vtolgen_real a = self->prm.cfg.gravity - mu_d[2];
-    int c1_ok = a >= ZERO ? (u_t + a > tol_g)
-                          : (mu_d[0] * mu_d[0] + mu_d[1] * mu_d[1] > tol_g * (u_t - a));
-    if (!(u_t > tol_g) || !c1_ok) return fallback(self, out, VTOLGEN_RT_ERR_SINGULAR);
-  }
+  if (!singular_check_passes(self, &self->x, setpoint, tol_g))
+    return fallback(self, out, VTOLGEN_RT_ERR_SINGULAR);
 
   vtolgen_controller(&self->x, &self->est, setpoint, &self->par, out);
   /* section 9: q_tilde is that of h Q; h flips only when h q~0 < -delta_h (false for NaN) */

@@ -363,6 +363,7 @@ typedef struct {
   vtolgen_estimates est;     /* theta1_hat, theta2_hat, theta3_hat */
   vtolgen_real rho[3];           /* clip radii of section 4 */
   vtolgen_real mu_d3_bar;        /* (59), m/s^2 */
+  vtolgen_real kz_bound;         /* ||K_p z^T|| + K_v: mu_d3 <= r''_3 - theta1_hat_3 + kz_bound (35) */
   /* work buffers of a step, sized by the generated layouts */
   vtolgen_state x;           /* the state, quaternion normalized */
   vtolgen_estimates next;    /* the updated estimates before they are checked */

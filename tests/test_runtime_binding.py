@@ -16,7 +16,7 @@ def normalized_like_c(x, dtype):
     x = np.asarray(x, dtype=dtype).copy()
     q = x[6:10]
     qn = np.sqrt(((q[0] * q[0] + q[1] * q[1]) + q[2] * q[2]) + q[3] * q[3])
-    x[6:10] = q / qn
+    x[6:10] = q * (dtype(1.0) / qn)   # one division, four products, as the C
     return x
 
 

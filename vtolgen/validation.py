@@ -341,7 +341,7 @@ def check_step_inputs(x, est, ref, cfg, precision="double", where=None):
     if not abs(qn - 1.0) <= QUAT_TOL:
         raise ValidationError("ERR_QUAT_NORM", f"q: ||q|| = {qn:.6g}", where)
     x = x.copy()
-    x[6:10] /= qn
+    x[6:10] *= 1.0 / qn   # one division, four products: the operations of the runtime
     if not np.all(np.isfinite(est)):
         raise ValidationError("ERR_ESTIMATES", "an estimate is not finite", where)
     for (key, _), bound, k in zip(ESTIMATE_KEYS, projection_bounds(cfg.values), range(3)):

@@ -1,0 +1,124 @@
+"""The emitter's rewrites of the SX graph (derive/codegen.py): shared reciprocals (with the
+halved reciprocal of b + b) and nested if_else_zero collapsed. Each is checked by
+evaluating the emitted node list in Python (IEEE double, the C semantics of each template)
+against CasADi's own evaluation of the Function, on both sides of every branch, and by the
+counts of divisions and if_else_zero nodes the rewrites promise."""
+import math
+
+import casadi as ca
+import numpy as np
+
+from vtolgen.derive.codegen import GeneratedFunction, field_accessor
+from vtolgen.derive.layout import Field, Layout
+from vtolgen.derive.generate import build_functions
+
+_EVAL = {
+    ca.OP_ADD: lambda a, b: a + b, ca.OP_SUB: lambda a, b: a - b, ca.OP_MUL: lambda a, b: a * b,
+    ca.OP_DIV: lambda a, b: a / b, ca.OP_LT: lambda a, b: float(a < b),
+    ca.OP_LE: lambda a, b: float(a <= b), ca.OP_EQ: lambda a, b: float(a == b),
+    ca.OP_NE: lambda a, b: float(a != b), ca.OP_FMAX: lambda a, b: a if a > b else b,
+    ca.OP_FMIN: lambda a, b: a if a < b else b,
+    ca.OP_IF_ELSE_ZERO: lambda a, b: b if a != 0.0 else 0.0,
+    ca.OP_NEG: lambda a: -a, ca.OP_SQ: lambda a: a * a, ca.OP_TWICE: lambda a: a + a,
+    ca.OP_INV: lambda a: 1.0 / a, ca.OP_NOT: lambda a: float(a == 0.0),
+    ca.OP_SQRT: math.sqrt, ca.OP_FABS: abs, ca.OP_SIN: math.sin, ca.OP_COS: math.cos,
+}
+
+
+def run_nodes(fn, flat_inputs):
+    """Evaluate fn's emitted nodes in the order the C code runs them (fn.schedule)."""
+    accessors = {}
+    for (arg, lay, _), values in zip(fn.inputs, flat_inputs):
+        for k in range(lay.size):
+            accessors[field_accessor(lay, arg, k)] = float(values[k])
+    val = {}
+    for n in fn.schedule(fn.nodes, fn.outputs):
+        kind, payload, args = fn.nodes[n]
+        if kind == "in":
+            val[n] = accessors[payload]
+        elif kind == "const":
+            val[n] = float(payload.replace("VTOLGEN_R(", "").replace(")", "").replace("(", ""))
+        else:
+            val[n] = _EVAL[payload](*(val[a] for a in args))
+    return np.array([val[n] for _, n in fn.outputs])
+
+
+def small_function(expr_of):
+    u = ca.SX.sym("u", 3)
+    lay_in = Layout("small_in", [Field("u", (3,), "")], "")
+    out = ca.densify(ca.SX(expr_of(u)))
+    lay_out = Layout("small_out", [Field("y", (out.shape[0],), "")], "")
+    return GeneratedFunction("small", "", [("in", lay_in, u)], ("out", lay_out), out)
+
+
+def ops_of(fn, *ops):
+    return sum(1 for kind, op, _ in fn.nodes if kind == "op" and op in ops)
+
+
+def test_derivative_of_a_square_root_shares_its_reciprocal():
+    # z(u) = u / sqrt(1 + u^T u) and its derivative along u: d sqrt(s) = ds / (2 sqrt(s))
+    def expr(u):
+        r = 1 / ca.sqrt(1 + ca.dot(u, u))
+        z = u * r
+        return ca.vertcat(z, ca.jtimes(z, u, ca.DM([0.3, -1.2, 2.0])))
+    fn = small_function(expr)
+    assert ops_of(fn, ca.OP_DIV, ca.OP_INV) == 1
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        x = rng.normal(size=3) * 10.0 ** rng.uniform(-3, 3)
+        want = np.asarray(fn.fn(x)).ravel()
+        got = run_nodes(fn, [x])
+        # a/b -> a * (1/b) is one rounding more: a few ulps, norm-wise
+        assert np.max(np.abs(got - want)) <= 8e-16 * np.max(np.abs(want)), (got, want)
+
+
+def test_nested_if_else_zero_of_one_condition_collapses():
+    # the pattern of eta1 (25): max(d, 0)^(n+1), then a forward and a reverse sweep
+    def expr(u):
+        a = u[0] - u[1]
+        m = ca.if_else(a > 0, a, 0)
+        y = m * m * u[2]
+        dy = ca.jtimes(y, u, ca.DM([1.0, 0.5, -2.0]))
+        return ca.vertcat(y, dy, ca.jtimes(dy, u, ca.DM([0.3]), True))
+    fn = small_function(expr)
+    raw = sum(1 for k in range(fn.fn.n_instructions())
+              if fn.fn.instruction_id(k) == ca.OP_IF_ELSE_ZERO)
+    assert ops_of(fn, ca.OP_IF_ELSE_ZERO) < raw
+    # no if_else_zero left nested in one of its own condition
+    for kind, op, args in fn.nodes:
+        if kind == "op" and op == ca.OP_IF_ELSE_ZERO:
+            inner = fn.nodes[args[1]]
+            assert not (inner[1] == ca.OP_IF_ELSE_ZERO and inner[2][0] == args[0])
+    rng = np.random.default_rng(4)
+    for k in range(400):
+        x = rng.normal(size=3) * 3   # both signs of u_0 - u_1
+        want = np.asarray(fn.fn(x)).ravel()
+        got = run_nodes(fn, [x])
+        np.testing.assert_array_equal(got, want)   # the rewrite is exact
+
+
+def test_the_controller_nodes_evaluate_to_casadi():
+    """The whole emitted controller (all rewrites), evaluated in Python, against CasADi's
+    evaluation of the chain, at random states half of them with the projection active."""
+    from vtolgen.verify.bindings.backends import CasadiBackend
+    from vtolgen.verify.bindings.random_cases import random_cases
+    from vtolgen.derive.config import load
+    from vtolgen.paths import ROOT
+    cfg = load(ROOT / "configs" / "default.toml")
+    fn = build_functions(cfg.n)[1]
+    par = np.asarray(CasadiBackend(cfg).par).ravel()
+    worst = 0.0
+    for x, e, r in random_cases(cfg, 40, seed=5):
+        want = np.asarray(fn.fn(x, e, r, par)).ravel()
+        got = run_nodes(fn, [x, e, r, par])
+        worst = max(worst, float(np.max(np.abs(got - want)) / np.max(np.abs(want))))
+    assert worst <= 1e-13, worst
+    # the divisions left: one per distinct divisor, none by b + b of a divisor b, fewer than
+    # CasADi's algorithm has
+    divisors = [args[-1] for kind, op, args in fn.nodes if kind == "op" and op in (ca.OP_DIV, ca.OP_INV)]
+    assert len(divisors) == len(set(divisors))
+    for d in divisors:
+        kind, op, args = fn.nodes[d]
+        assert not (op == ca.OP_TWICE and args[0] in divisors)
+    raw = sum(1 for k in range(fn.fn.n_instructions()) if fn.fn.instruction_id(k) in (ca.OP_DIV, ca.OP_INV))
+    assert len(divisors) < raw, (len(divisors), raw)
