@@ -257,43 +257,74 @@ class GeneratedFunction:
                         stack.append((a, False))
         return order
 
+    # an input whose last read is more than this many operations back is read again (below)
+    RELOAD_DISTANCE = 80
+
     def body(self):
         """The C function in the sections of SymForce's generated functions: the inputs, the
         intermediate terms numbered t0, t1, ... in the order they are emitted (the schedule
-        above), the outputs. Inputs are loaded where first used and each output is stored as
-        soon as its value is computed: loading every input first and storing every output
-        last keeps more values alive and costs +4.9 % x86 / +3.4 % Thumb instructions per step
-        (outputs last alone: +1.5 % / +1.4 %; `vtolgen bench --quick`), so the input and output
-        sections list what is read and written, and the code keeps the emission order."""
+        above), the outputs. Inputs are loaded right before their first use and each output
+        is stored as soon as its value is computed: loading every input first and storing
+        every output last keeps more values alive and costs +4.9 % x86 / +3.4 % Thumb
+        instructions per step (outputs last alone: +1.5 % / +1.4 %; `vtolgen bench --quick`),
+        so the input and output sections list what is read and written, and the code keeps
+        the emission order. An input used again more than RELOAD_DISTANCE operations after
+        its last read is read again, through VTOLGEN_RELOAD (vtolgen_real.h): on ARM, whose
+        FPU instructions take no memory operand, a volatile read, so that the compiler loads
+        the value where it is needed instead of keeping it in a register across the
+        operations in between (which spills it: a store and a load, against one load);
+        elsewhere a plain read, which the compiler merges with the first (x86 folds a spilled
+        value into the arithmetic instruction that uses it). Measured on the controller
+        (arm-none-eabi-gcc -O2, Cortex-M4F, `vtolgen bench` states): 3272 Thumb instructions
+        per step without the second reads, 3206 / 3177 / 3161 / 3184 / 3169 with distances
+        40 / 60 / 80 / 100 / 150; x86 unchanged (3880)."""
         nodes, outputs = self.nodes, self.outputs
         order = self.schedule(nodes, outputs)
         name = {n: nodes[n][1] for n in order if nodes[n][0] == "const"}
         pending = {}  # node -> the output fields it is stored into, emitted right after it
         for acc, n in outputs:
             pending.setdefault(n, []).append(acc)
-        n_loads = sum(1 for n in order if nodes[n][0] == "in")
-        n_terms = sum(1 for n in order if nodes[n][0] == "op")
-        ins = ", ".join(f"{a} ({lay.size})" for a, lay, _ in self.inputs)
-        lines = [self.prototype(), "{",
-                 f"  /* inputs: {ins} values; {n_loads} read, each where first used */",
-                 f"  /* outputs: {self.output[0]} ({len(outputs)} values), each stored as soon as computed */",
-                 f"  /* intermediate terms: {n_loads} loads and {n_terms} operations, t0, t1, ... in"
-                 " emission order */"]
-        count = 0
+        code, count, n_ops, read_at, n_reads, n_first = [], 0, 0, {}, 0, 0
+
+        def term(n, expr):
+            nonlocal count
+            name[n] = f"t{count}"
+            count += 1
+            code.append(f"  const vtolgen_real {name[n]} = {expr};")
+
         for n in order:
             kind, payload, args = nodes[n]
-            if kind != "const":
-                if kind == "in":
-                    expr = payload
+            if kind == "in" and n not in pending:
+                continue  # read right before its first use (below)
+            for a in dict.fromkeys(args):
+                if nodes[a][0] != "in":
+                    continue
+                if a not in read_at:
+                    term(a, nodes[a][1])
+                    n_first += 1
+                elif n_ops - read_at[a] > self.RELOAD_DISTANCE:
+                    term(a, f"VTOLGEN_RELOAD({nodes[a][1]})")
                 else:
-                    tmpl = (_BIN.get(payload) or _UN[payload])[1]
-                    expr = tmpl.format(a=name[args[0]], b=name[args[-1]])
-                name[n] = f"t{count}"
-                count += 1
-                lines.append(f"  const vtolgen_real {name[n]} = {expr};")
+                    continue
+                read_at[a] = n_ops
+                n_reads += 1
+            if kind == "in":  # an input that is an output as well
+                if n not in read_at:
+                    term(n, payload)
+                    read_at[n], n_reads, n_first = n_ops, n_reads + 1, n_first + 1
+            elif kind == "op":
+                tmpl = (_BIN.get(payload) or _UN[payload])[1]
+                term(n, tmpl.format(a=name[args[0]], b=name[args[-1]]))
+                n_ops += 1
             for acc in pending.pop(n, []):
-                lines.append(f"  {acc} = {name[n]};")
-        lines.append("}")
+                code.append(f"  {acc} = {name[n]};")
+        ins = ", ".join(f"{a} ({lay.size})" for a, lay, _ in self.inputs)
+        lines = [self.prototype(), "{",
+                 f"  /* inputs: {ins} values; {n_first} read right before their first use, "
+                 f"{n_reads - n_first} read again (VTOLGEN_RELOAD) */",
+                 f"  /* outputs: {self.output[0]} ({len(outputs)} values), each stored as soon as computed */",
+                 f"  /* intermediate terms: {n_reads} loads and {n_ops} operations, t0, t1, ... in"
+                 " emission order */", *code, "}"]
         return "\n".join(lines) + "\n"
 
 

@@ -9,7 +9,7 @@
 
 void vtolgen_derive(const vtolgen_config *VTOLGEN_RESTRICT cfg, vtolgen_derived *VTOLGEN_RESTRICT par)
 {
-  /* inputs: cfg (51) values; 51 read, each where first used */
+  /* inputs: cfg (51) values; 51 read right before their first use, 0 read again (VTOLGEN_RELOAD) */
   /* outputs: par (73 values), each stored as soon as computed */
   /* intermediate terms: 51 loads and 97 operations, t0, t1, ... in emission order */
   const vtolgen_real t0 = cfg->gravity;

@@ -15,6 +15,16 @@
 #error "vtolgen: do not build with -ffast-math or -ffinite-math-only (see docs/reliability.md)"
 #endif
 #endif
+/* VTOLGEN_RELOAD(lvalue): an input read again far from its first read (derive/codegen.py
+ * body). On ARM (FPU instructions take no memory operand) a volatile read: the compiler loads
+ * the value where it is used instead of keeping it in a register across the code in between,
+ * where it would be spilled (a store and a load); elsewhere a plain read (merged with the first:
+ * x86 folds a spilled value into the instruction that uses it). The value read is the same. */
+#if defined(__arm__)
+#define VTOLGEN_RELOAD(lvalue) (*(const volatile vtolgen_real *)&(lvalue))
+#else
+#define VTOLGEN_RELOAD(lvalue) (lvalue)
+#endif
 /* the generated functions' struct pointers never alias (C99 restrict; empty for C++) */
 #ifdef __cplusplus
 #define VTOLGEN_RESTRICT

@@ -122,3 +122,28 @@ def test_the_controller_nodes_evaluate_to_casadi():
         assert not (op == ca.OP_TWICE and args[0] in divisors)
     raw = sum(1 for k in range(fn.fn.n_instructions()) if fn.fn.instruction_id(k) in (ca.OP_DIV, ca.OP_INV))
     assert len(divisors) < raw, (len(divisors), raw)
+
+
+def test_inputs_are_read_again_only_far_from_their_last_read():
+    """generated/vtolgen_controller.c: every input is read once plainly, right before its first
+    use; a second read (VTOLGEN_RELOAD) only more than RELOAD_DISTANCE operations after the
+    last read of the same input."""
+    import re
+    from vtolgen.paths import GENERATED
+    text = (GENERATED / "vtolgen_controller.c").read_text()
+    read = re.compile(r"^  const vtolgen_real t\d+ = (VTOLGEN_RELOAD\()?((?:x|est|ref|par)->[\w\[\]]+)\)?;$")
+    last, ops, reloads = {}, 0, 0
+    for line in text.splitlines():
+        m = read.match(line)
+        if m:
+            acc = m.group(2)
+            if m.group(1):
+                assert acc in last, f"{acc} read again before its first read"
+                assert ops - last[acc] > GeneratedFunction.RELOAD_DISTANCE, line
+                reloads += 1
+            else:
+                assert acc not in last, f"{acc} read plainly twice"
+            last[acc] = ops
+        elif line.startswith("  const vtolgen_real t"):
+            ops += 1
+    assert reloads > 0 and len(last) > 100
