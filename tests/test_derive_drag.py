@@ -520,3 +520,38 @@ def test_bad_drag_same_named_error_in_every_command(tmp_path, capsys, drag_dir, 
     assert not (tmp_path / "export.h").exists() and not (tmp_path / "gen").exists()
     with pytest.raises(validation.ValidationError, match="ERR_DRAG"):
         validation.check_config(cfg, "float")
+
+
+def test_drag_build_meets_the_c_bar(drag_dir, tmp_path):
+    """The drag build and the runtime compiled against it (VTOLGEN_EXTENSION_DRAG on):
+    strict warnings as errors with gcc and clang in double and float, and the Cortex-M4F float
+    objects reference no double-precision helper or libm function."""
+    import shutil
+    import subprocess
+    from vtolgen.paths import RUNTIME
+    from vtolgen.verify.bindings.cflags import M4F, STRICT
+    double_libm = {"sqrt", "fabs", "pow", "sin", "cos", "copysign"}
+    srcs = sorted(drag_dir.glob("*.c")) + [RUNTIME / "vtolgen_runtime.c"]
+
+    def objects(cc, flags):
+        out = []
+        for src in srcs:
+            obj = tmp_path / f"{cc}-{len(flags)}-{src.stem}.o"
+            res = subprocess.run([cc, *STRICT, "-O2", *flags, f"-I{drag_dir}", f"-I{RUNTIME}",
+                                  "-c", str(src), "-o", str(obj)], capture_output=True, text=True)
+            assert res.returncode == 0, f"{cc} {flags} {src.name}:\n{res.stderr}"
+            out.append(obj)
+        return out
+    for cc in ("gcc", "clang"):
+        assert shutil.which(cc), cc
+        objects(cc, [])
+        objects(cc, ["-DVTOLGEN_FLOAT"])
+    objs = objects("arm-none-eabi-gcc", M4F + ["-DVTOLGEN_FLOAT"])
+    nm = subprocess.run(["arm-none-eabi-nm", "-u", *map(str, objs)], capture_output=True,
+                        text=True, check=True).stdout.split()
+    bad = sorted(s for s in nm if s.startswith("__aeabi_d") or s in double_libm)
+    assert not bad, bad
+    # the check can fail: the double build of the same sources does pull them in
+    dnm = subprocess.run(["arm-none-eabi-nm", "-u", *map(str, objects("arm-none-eabi-gcc", M4F))],
+                         capture_output=True, text=True, check=True).stdout.split()
+    assert any(s.startswith("__aeabi_d") or s in double_libm for s in dnm)
