@@ -133,6 +133,8 @@ class GeneratedFunction:
             nodes.append(node)
         nodes, remap = self.share_reciprocals(nodes)
         outputs = [(acc, remap[n]) for acc, n in outputs]
+        nodes, remap = self.pair_reciprocals(nodes)
+        outputs = [(acc, remap[n]) for acc, n in outputs]
         nodes, remap = self.collapse_nested_selects(nodes, [n for _, n in outputs])
         return nodes, [(acc, remap[n]) for acc, n in outputs]
 
@@ -167,6 +169,68 @@ class GeneratedFunction:
                 remap[n] = len(out)
                 out.append((kind, op, tuple(remap[a] for a in args)))
         return out, remap
+
+    @staticmethod
+    def pair_reciprocals(nodes):
+        """1/a and 1/b, neither divisor depending on the other reciprocal -> d = 1/(a b),
+        1/a = b d, 1/b = a d: one division instead of two (14 cycles each on a Cortex-M4F FPU)
+        for three products, two roundings more (each reciprocal is paired with the latest
+        unpaired one it is independent of). Measured on the controller: 11 -> 7 divisions,
+        cycle bound 3382 -> 3344, Thumb 3161 -> 3175 instructions per step, x86 3880 -> 3883.
+        The divisors paired are >= 1 or bounded away from 0 by the runtime's checks (the
+        (1 + u^T u)^(1/2) of z (29), u_t and c_1 of (14), (19), the root of eta2 (26)), and
+        their products are far from the float range for inputs within VTOLGEN_RT_INPUT_MAX.
+        Returns the new nodes (in a topological order) and the map old index -> new index."""
+        anc = []
+        for n, (kind, op, args) in enumerate(nodes):
+            m = 1 << n
+            for a in args:
+                m |= anc[a]
+            anc.append(m)
+        # 1/x only: pairing the c/x left (divisors used once) was measured too: the same
+        # cycles (gcc already computes one of them only in its if_else branch), +12 x86
+        invs = [n for n, (kind, op, args) in enumerate(nodes) if kind == "op" and op == ca.OP_INV]
+        pairs, open_ = [], []
+        for j in invs:
+            b = nodes[j][2][-1]
+            for i in reversed(open_):
+                if not (anc[b] >> i) & 1:
+                    open_.remove(i)
+                    pairs.append((i, j))
+                    break
+            else:
+                open_.append(j)
+        if not pairs:
+            return nodes, {n: n for n in range(len(nodes))}
+        new = list(nodes)
+
+        for i, j in pairs:
+            a, b = nodes[i][2][-1], nodes[j][2][-1]
+            m = len(new)
+            new.append(("op", ca.OP_MUL, (a, b)))
+            d = len(new)
+            new.append(("op", ca.OP_INV, (m,)))
+            new[i] = ("op", ca.OP_MUL, (b, d))
+            new[j] = ("op", ca.OP_MUL, (a, d))
+        # topological order, keeping the original order where it is one
+        order, done = [], [False] * len(new)
+        for root in range(len(new)):
+            stack = [(root, False)]
+            while stack:
+                n, exp = stack.pop()
+                if done[n]:
+                    continue
+                if exp:
+                    done[n] = True
+                    order.append(n)
+                    continue
+                stack.append((n, True))
+                for a in reversed(new[n][2]):
+                    if not done[a]:
+                        stack.append((a, False))
+        remap = {n: k for k, n in enumerate(order)}
+        out = [(kind, op, tuple(remap[a] for a in args)) for kind, op, args in (new[n] for n in order)]
+        return out, {n: remap[n] for n in range(len(nodes))}
 
     @staticmethod
     def share_reciprocals(nodes):

@@ -123,15 +123,15 @@ typedef struct {
 typedef char vtolgen_signals_is_packed[(sizeof(vtolgen_signals) == VTOLGEN_SIGNALS_SIZE * sizeof(vtolgen_real)) ? 1 : -1];
 
 /* Derived constants from the user's config (K_p = k1 Gamma_v^-1, k_alpha (24), ...).
- * ops: add 26, div 6, mul 65, total 97 */
+ * ops: add 26, div 4, mul 71, total 101 */
 void vtolgen_derive(const vtolgen_config *VTOLGEN_RESTRICT cfg, vtolgen_derived *VTOLGEN_RESTRICT par);
 
 /* One controller step, the chain (7)-(70): thrust, torque, estimate rates, Q_d, Omega_d.
- * ops: add 830, cmp 61, div 11, libm 2, mul 1057, sqrt 7, total 1968 */
+ * ops: add 830, cmp 61, div 7, libm 2, mul 1069, sqrt 7, total 1976 */
 void vtolgen_controller(const vtolgen_state *VTOLGEN_RESTRICT x, const vtolgen_estimates *VTOLGEN_RESTRICT est, const vtolgen_reference *VTOLGEN_RESTRICT ref, const vtolgen_derived *VTOLGEN_RESTRICT par, vtolgen_outputs *VTOLGEN_RESTRICT out);
 
 /* The split (65) Omega_d' = f_Omega_d + g_Omega_d theta_a, for logging (not needed by a step).
- * ops: add 986, cmp 55, div 9, libm 2, mul 1293, sqrt 5, total 2350 */
+ * ops: add 986, cmp 55, div 5, libm 2, mul 1305, sqrt 5, total 2358 */
 void vtolgen_controller_signals(const vtolgen_state *VTOLGEN_RESTRICT x, const vtolgen_estimates *VTOLGEN_RESTRICT est, const vtolgen_reference *VTOLGEN_RESTRICT ref, const vtolgen_derived *VTOLGEN_RESTRICT par, vtolgen_signals *VTOLGEN_RESTRICT sig);
 
 #endif /* VTOLGEN_GENERATED_H */

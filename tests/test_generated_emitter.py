@@ -1,5 +1,6 @@
 """The emitter's rewrites of the SX graph (derive/codegen.py): shared reciprocals (with the
-halved reciprocal of b + b) and nested if_else_zero collapsed. Each is checked by
+halved reciprocal of b + b), independent reciprocals paired into one division, nested
+if_else_zero collapsed, inputs read again far from their last read. Each is checked by
 evaluating the emitted node list in Python (IEEE double, the C semantics of each template)
 against CasADi's own evaluation of the Function, on both sides of every branch, and by the
 counts of divisions and if_else_zero nodes the rewrites promise."""
@@ -70,6 +71,25 @@ def test_derivative_of_a_square_root_shares_its_reciprocal():
         got = run_nodes(fn, [x])
         # a/b -> a * (1/b) is one rounding more: a few ulps, norm-wise
         assert np.max(np.abs(got - want)) <= 8e-16 * np.max(np.abs(want)), (got, want)
+
+
+def test_independent_reciprocals_share_one_division():
+    # 1/(1 + u0^2) and 1/(2 + u1^2) are independent: one division; 1/(3 + u2^2 r1) depends
+    # on the first, so it may pair only with the second (each reciprocal used twice: 1/x)
+    def expr(u):
+        r1 = 1 / (1 + u[0] * u[0])
+        r2 = 1 / (2 + u[1] * u[1])
+        r3 = 1 / (3 + u[2] * u[2] * r1)
+        return ca.vertcat(u[2] * r1, u[0] * r2, u[1] * r2, r3 * r1, u[0] * r3)
+    fn = small_function(expr)
+    assert ops_of(fn, ca.OP_DIV, ca.OP_INV) == 2
+    rng = np.random.default_rng(6)
+    for _ in range(200):
+        x = rng.normal(size=3) * 10.0 ** rng.uniform(-2, 2)
+        want = np.asarray(fn.fn(x)).ravel()
+        got = run_nodes(fn, [x])
+        # two roundings more per paired reciprocal
+        assert np.all(np.abs(got - want) <= 8e-16 * np.abs(want)), (got, want)
 
 
 def test_nested_if_else_zero_of_one_condition_collapses():
