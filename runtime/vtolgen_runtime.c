@@ -57,20 +57,23 @@ typedef char vtolgen_rt_check_bits[(sizeof(vtolgen_rt_bits) == sizeof(vtolgen_re
 #define VTOLGEN_RT_TOP_BIT ((vtolgen_rt_bits)1 << (8 * sizeof(vtolgen_rt_bits) - 1))
 
 /* All n components finite and |x| <= bound (bound finite and >= 0). */
-static int all_within(const void *base, size_t n, vtolgen_real bound)
+static inline int all_within(const void *base, size_t n, vtolgen_real bound)
 {
   const unsigned char *p = (const unsigned char *)base;
-  vtolgen_rt_bits b, x, y, acc = 0;
+  vtolgen_rt_bits b, x0, x1, x2, x3, acc = 0;
   size_t i = 0;
   memcpy(&b, &bound, sizeof b);
-  for (; i + 2 <= n; i += 2) {  /* two at a time: half of the loop's compare-and-branch */
-    memcpy(&x, p + i * sizeof x, sizeof x);
-    memcpy(&y, p + (i + 1) * sizeof y, sizeof y);
-    acc |= (b - (x & ~VTOLGEN_RT_TOP_BIT)) | (b - (y & ~VTOLGEN_RT_TOP_BIT));
+  for (; i + 4 <= n; i += 4) {  /* four at a time: a quarter of the loop's compare-and-branch */
+    memcpy(&x0, p + i * sizeof x0, sizeof x0);
+    memcpy(&x1, p + (i + 1) * sizeof x1, sizeof x1);
+    memcpy(&x2, p + (i + 2) * sizeof x2, sizeof x2);
+    memcpy(&x3, p + (i + 3) * sizeof x3, sizeof x3);
+    acc |= ((b - (x0 & ~VTOLGEN_RT_TOP_BIT)) | (b - (x1 & ~VTOLGEN_RT_TOP_BIT)))
+           | ((b - (x2 & ~VTOLGEN_RT_TOP_BIT)) | (b - (x3 & ~VTOLGEN_RT_TOP_BIT)));
   }
-  if (i < n) {
-    memcpy(&x, p + i * sizeof x, sizeof x);
-    acc |= b - (x & ~VTOLGEN_RT_TOP_BIT);
+  for (; i < n; ++i) {
+    memcpy(&x0, p + i * sizeof x0, sizeof x0);
+    acc |= b - (x0 & ~VTOLGEN_RT_TOP_BIT);
   }
   return (acc & VTOLGEN_RT_TOP_BIT) == 0;
 }
