@@ -41,7 +41,7 @@ import casadi as ca
 
 from .layout import Field, Layout
 from .params import derived_layout
-from .projection import alpha_23
+from .projection import alpha_23, eta1_correction_25
 from .so3 import S, Z_HAT, quat_dot_5, quat_inv, quat_mul_2, rot_R
 
 V3, M3 = (3,), (3, 3)
@@ -268,9 +268,12 @@ def drag_tau2_50(tau2, DT_PhiT_q):
     return tau2 - DT_PhiT_q
 
 
-def theta1_dot_51(theta1, tau2, P, n):
-    """(51): theta1_hat' = g_th1 (tau2 + alpha(theta1_hat, delta_a + k_theta, tau2))."""
-    a = alpha_23(theta1, P["delta1_sq"], tau2, P["k_alpha1"], P["delta_alpha_sq"], n)
+def theta1_dot_51(theta1, tau2, P, n, eta1_corr=None):
+    """(51): theta1_hat' = g_th1 (tau2 + alpha(theta1_hat, delta_a + k_theta, tau2)).
+    eta1_corr: None, or the symbol that stands for the cancellation-free correction of
+    ||theta1_hat||^2 - delta_1^2 in eta1 (25) while Omega_d is differentiated (build_chain)."""
+    ball = (P["delta1_sq"], P["delta1_sq_lo"]) if eta1_corr is None else (P["delta1_sq"], eta1_corr)
+    a = alpha_23(theta1, ball, tau2, P["k_alpha1"], P["delta_alpha_sq"], n)
     return P["gamma_theta1"] * (tau2 + a), a
 
 
@@ -324,6 +327,11 @@ def virtual_controls(x, est, ref, P, n, heading=True, drag=False):
     heading=False: the paper as printed (the heading fields of the reference are unused).
     drag=True: the drag extension (P has D, gamma_q D^T; s["drag_v"] = D v)."""
     s = {}
+    # eta1 (25) of theta1_hat: ||theta1_hat||^2 - delta_1^2 as plain - delta1_sq + corr, corr a
+    # symbol that AD sees as a constant; build_chain substitutes corr = the cancellation-free
+    # value minus the plain one after the time derivative (65): the value is the
+    # cancellation-free one, its derivative 2 theta1_hat^T theta1_hat' (the same function's)
+    s["eta1_corr"] = ca.SX.sym("eta1_corr")
     s["p_tilde"], s["v_tilde"] = errors_7_8(x, ref)
     s["mu_d"] = mu_d_35(ref, est["theta1"], s["p_tilde"], s["v_tilde"], P)
     if drag:  # extension: mu_d + D v
@@ -361,7 +369,7 @@ def virtual_controls(x, est, ref, P, n, heading=True, drag=False):
     if drag:  # extension: tau2 - gamma_q D^T Phi^T q~
         s["DT_PhiT_q"] = P["gamma_q_drag_T"] @ s["PhiT_q"]
         s["tau2"] = drag_tau2_50(s["tau2"], s["DT_PhiT_q"])
-    s["theta1_dot"], s["alpha1"] = theta1_dot_51(est["theta1"], s["tau2"], P, n)
+    s["theta1_dot"], s["alpha1"] = theta1_dot_51(est["theta1"], s["tau2"], P, n, s["eta1_corr"])
     s["h_beta1"] = h_beta1_52(ref, s["p_tilde"], s["v_tilde"], s["alpha1"], P)
     if drag:  # extension: + D (f_v1 + r'') + gamma_theta1 gamma_q D^T Phi^T q~
         s["h_beta1"] = drag_h_beta1_52(s["h_beta1"], ref, s["f_v1"], s["DT_PhiT_q"], P)
@@ -453,6 +461,11 @@ def build_chain(n, heading=True, drag=False):
         "f_omega_d": f_Od, "g_omega_d": g_Od, "mu_d": s["mu_d"], "q_tilde": s["Q_tilde"],
         "c1": s["c1"],
     }
+    # the value of eta1's correction symbol (virtual_controls), now that (65) is taken
+    corr = eta1_correction_25(est["theta1"], (P["delta1_sq"], P["delta1_sq_lo"]), P["k_alpha1"] > 0)
+    sub = lambda e: ca.substitute(e, s["eta1_corr"], corr) if isinstance(e, ca.SX) else e
+    out = {k: sub(v) for k, v in out.items()}
+    s = {k: sub(v) for k, v in s.items() if k != "eta1_corr"}
     inputs = {"x": (x_flat, x), "est": (est_flat, est), "ref": (ref_flat, ref),
               "par": (par_flat, P)}
     return inputs, s, out

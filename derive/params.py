@@ -11,7 +11,7 @@ derive/chain.py): a drag build's config and derived structs carry D after the pa
 import casadi as ca
 
 from .layout import Field, Layout
-from .projection import k_alpha_24
+from .projection import k_alpha_24, two_product_err, two_sum
 
 M3 = (3, 3)
 
@@ -55,7 +55,8 @@ DERIVED = Layout("derived", [
     Field("gamma_theta2", (), "gamma_theta2, adaptation gain of (69)"),
     Field("gamma_theta3", (), "gamma_theta3, adaptation gain of (70)"),
     Field("k_theta_over_gamma_theta1", (), "k_theta / gamma_theta1, in tau2 (50)"),
-    Field("delta1_sq", (), "delta_1^2 = (delta_a + k_theta)^2, the ball of the projection in (51)"),
+    Field("delta1_sq", (), "delta_1^2 = (delta_a + k_theta)^2, the ball of the projection in (51), rounded"),
+    Field("delta1_sq_lo", (), "delta_1^2 - delta1_sq, its rounding error: the pair for eta1 (25) without cancellation"),
     Field("k_alpha1", (), "k_alpha of (24) at delta_1, eps_alpha[0]: (2 (eps^2 + 2 eps delta_1)^(n+1) delta_1^2)^-1"),
     Field("delta2_sq", (), "delta_2^2 = delta_a^2, the ball of the projection in (69)"),
     Field("k_alpha2", (), "k_alpha of (24) at delta_2 = delta_a, eps_alpha[1]"),
@@ -92,6 +93,15 @@ def derived_constants(c, n):
     """CONFIG fields (dict of SX) -> DERIVED fields (dict of SX)."""
     d1 = projection_radii(c)[0]
     e1, e2, e3 = projection_margins(c)
+    # delta_1^2 as a pair hi + lo for eta1 (25) of theta1_hat without cancellation
+    # (derive/projection.py): delta_1 = delta_a + k_theta exactly as s + r (TwoSum; the opaque
+    # 1 is 0 < g, g > 0 being validated first), then (s + r)^2 = fl(s^2) + (err(s^2) + 2 s r),
+    # r^2 (~ulp(s)^2) dropped. Only theta1_hat's projection needs it: its margin eps_alpha[0]
+    # is held small by (59), while theta2_hat's and theta3_hat's can be chosen large enough
+    # (about delta_i / 4, docs/new-vehicle.md) for the plain difference
+    s, r = two_sum(c["delta_a"], c["k_theta"], c["gravity"] > 0)
+    s_sq = s * s
+    d1_sq = (s_sq, two_product_err(s, s_sq) + (s + s) * r)
     return {
         "gravity": c["gravity"], "mass": c["mass"], "inertia": c["inertia"],
         "K_p": c["k1"] * ca.inv(c["Gamma_v"]), "Gamma_v": c["Gamma_v"],
@@ -103,7 +113,7 @@ def derived_constants(c, n):
         "gamma_theta1": c["gamma_theta1"], "gamma_theta2": c["gamma_theta2"],
         "gamma_theta3": c["gamma_theta3"],
         "k_theta_over_gamma_theta1": c["k_theta"] / c["gamma_theta1"],
-        "delta1_sq": d1 * d1, "k_alpha1": k_alpha_24(d1, e1, n),
+        "delta1_sq": d1_sq[0], "delta1_sq_lo": d1_sq[1], "k_alpha1": k_alpha_24(d1, e1, n),
         "delta2_sq": c["delta_a"] ** 2, "k_alpha2": k_alpha_24(c["delta_a"], e2, n),
         "delta3_sq": c["delta_b"] ** 2, "k_alpha3": k_alpha_24(c["delta_b"], e3, n),
         "delta_alpha_sq": c["delta_alpha"] ** 2,

@@ -53,7 +53,8 @@ typedef struct {
   vtolgen_real gamma_theta2;  /* gamma_theta2, adaptation gain of (69) */
   vtolgen_real gamma_theta3;  /* gamma_theta3, adaptation gain of (70) */
   vtolgen_real k_theta_over_gamma_theta1;  /* k_theta / gamma_theta1, in tau2 (50) */
-  vtolgen_real delta1_sq;  /* delta_1^2 = (delta_a + k_theta)^2, the ball of the projection in (51) */
+  vtolgen_real delta1_sq;  /* delta_1^2 = (delta_a + k_theta)^2, the ball of the projection in (51), rounded */
+  vtolgen_real delta1_sq_lo;  /* delta_1^2 - delta1_sq, its rounding error: the pair for eta1 (25) without cancellation */
   vtolgen_real k_alpha1;  /* k_alpha of (24) at delta_1, eps_alpha[0]: (2 (eps^2 + 2 eps delta_1)^(n+1) delta_1^2)^-1 */
   vtolgen_real delta2_sq;  /* delta_2^2 = delta_a^2, the ball of the projection in (69) */
   vtolgen_real k_alpha2;  /* k_alpha of (24) at delta_2 = delta_a, eps_alpha[1] */
@@ -61,7 +62,7 @@ typedef struct {
   vtolgen_real k_alpha3;  /* k_alpha of (24) at delta_3 = delta_b, eps_alpha[2] */
   vtolgen_real delta_alpha_sq;  /* delta_alpha^2, smoothing of eta2 (26) */
 } vtolgen_derived;
-#define VTOLGEN_DERIVED_SIZE 73
+#define VTOLGEN_DERIVED_SIZE 74
 typedef char vtolgen_derived_is_packed[(sizeof(vtolgen_derived) == VTOLGEN_DERIVED_SIZE * sizeof(vtolgen_real)) ? 1 : -1];
 
 /* vehicle state */
@@ -123,15 +124,15 @@ typedef struct {
 typedef char vtolgen_signals_is_packed[(sizeof(vtolgen_signals) == VTOLGEN_SIGNALS_SIZE * sizeof(vtolgen_real)) ? 1 : -1];
 
 /* Derived constants from the user's config (K_p = k1 Gamma_v^-1, k_alpha (24), ...).
- * ops: add 26, div 4, mul 71, total 101 */
+ * ops: add 40, cmp 1, div 4, mul 77, total 122 */
 void vtolgen_derive(const vtolgen_config *VTOLGEN_RESTRICT cfg, vtolgen_derived *VTOLGEN_RESTRICT par);
 
 /* One controller step, the chain (7)-(70): thrust, torque, estimate rates, Q_d, Omega_d.
- * ops: add 830, cmp 61, div 7, libm 2, mul 1069, sqrt 7, total 1976 */
+ * ops: add 867, cmp 62, div 7, libm 2, mul 1083, sqrt 7, total 2028 */
 void vtolgen_controller(const vtolgen_state *VTOLGEN_RESTRICT x, const vtolgen_estimates *VTOLGEN_RESTRICT est, const vtolgen_reference *VTOLGEN_RESTRICT ref, const vtolgen_derived *VTOLGEN_RESTRICT par, vtolgen_outputs *VTOLGEN_RESTRICT out);
 
 /* The split (65) Omega_d' = f_Omega_d + g_Omega_d theta_a, for logging (not needed by a step).
- * ops: add 986, cmp 55, div 5, libm 2, mul 1305, sqrt 5, total 2358 */
+ * ops: add 1023, cmp 56, div 5, libm 2, mul 1319, sqrt 5, total 2410 */
 void vtolgen_controller_signals(const vtolgen_state *VTOLGEN_RESTRICT x, const vtolgen_estimates *VTOLGEN_RESTRICT est, const vtolgen_reference *VTOLGEN_RESTRICT ref, const vtolgen_derived *VTOLGEN_RESTRICT par, vtolgen_signals *VTOLGEN_RESTRICT sig);
 
 #endif /* VTOLGEN_GENERATED_H */

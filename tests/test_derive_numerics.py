@@ -1,6 +1,8 @@
-"""Stable evaluation of two formulas that cancel as printed: c_1 of (19) towards the singular
-set L, and eta_2 of (26) for theta^T tau << 0. Each is checked against the printed formula in
-50-digit arithmetic (mpmath), to a few ulps in double."""
+"""Stable evaluation of formulas that cancel as printed: c_1 of (19) towards the singular
+set L, and eta_2 of (26) for theta^T tau << 0, each checked against the printed formula in
+50-digit arithmetic (mpmath), to a few ulps in double; and ||theta||^2 - delta^2 of eta_1 (25)
+in the projection shell, proved equal to the printed difference in exact arithmetic (sympy)
+and checked in float against exact rationals."""
 import casadi as ca
 import mpmath
 import numpy as np
@@ -45,3 +47,70 @@ def test_c1_is_accurate_towards_the_singular_set():
         exact = ut + g - m3[2]                                  # printed c_1, 50 digits
         worst = max(worst, abs(float(f(m)) - float(exact)) / float(exact))
     assert worst <= 8 * EPS, worst
+
+
+# --- ||theta||^2 - delta^2 of eta1 (25) in the projection shell (derive/projection.py) ------
+
+def test_cancellation_free_difference_is_the_difference_in_exact_arithmetic():
+    """sum_sq_minus_25 with the pair (hi, lo) equals theta^T theta - (hi + lo) as a polynomial
+    identity (sympy: the split, the product errors and the TwoSum errors cancel exactly), and
+    so does the derived pair: (s + r)^2 with s + r = delta_a + k_theta."""
+    import sympy as sp
+    from vtolgen.derive.projection import sum_sq_minus_25, two_product_err, two_sum
+    th = sp.symbols("th0:3", real=True)
+    hi, lo, a, k = sp.symbols("hi lo a k", real=True)
+    got = sum_sq_minus_25(list(th), (hi, lo), sp.Integer(1))
+    assert sp.expand(got - (th[0] ** 2 + th[1] ** 2 + th[2] ** 2 - hi - lo)) == 0
+    s, r = two_sum(a, k, sp.Integer(1))
+    assert sp.expand(s + r - (a + k)) == 0
+    s_sq = s * s
+    assert sp.expand(s_sq + two_product_err(s, s_sq) + (s + s) * r + r * r - (a + k) ** 2) == 0
+
+
+def _exact(x):
+    from fractions import Fraction
+    return Fraction(float(x))
+
+
+def test_cancellation_free_difference_is_accurate_in_float():
+    """In float32 (numpy scalars: every operation rounded to float, as the float build), in
+    the shell delta < ||theta|| < delta + eps with eps << delta: the plain difference loses a
+    factor ~delta / (2 eps); the compensated one, with delta^2 as the derived pair of
+    derive/params.py, is within a few ulp of the exact difference of the float inputs."""
+    from vtolgen.derive.projection import sum_sq_minus_25, two_product_err, two_sum
+    f32 = np.float32
+    one = f32(1)
+    rng = np.random.default_rng(7)
+    worst_comp, worst_plain = 0.0, 0.0
+    for trial in range(3000):
+        da, kt = f32(rng.uniform(0.5, 5)), f32(rng.uniform(0.05, 2))
+        eps = float(da + kt) * 10.0 ** rng.uniform(-4, -1)
+        s, r = two_sum(da, kt, one)                       # derive/params.py, in float
+        s_sq = s * s
+        pair = (s_sq, two_product_err(s, s_sq) + (s + s) * r)
+        u = rng.normal(size=3)
+        rad = (float(da) + float(kt)) + eps * rng.uniform(0.05, 1.0)
+        th = [f32(x) for x in u / np.linalg.norm(u) * rad]
+        exact = sum(_exact(t) ** 2 for t in th) - (_exact(da) + _exact(kt)) ** 2
+        if exact <= 0:
+            continue
+        comp = sum_sq_minus_25(th, pair, one)
+        assert type(comp) is np.float32
+        plain = (th[0] * th[0] + th[1] * th[1] + th[2] * th[2]) - (da + kt) * (da + kt)
+        worst_comp = max(worst_comp, float(abs(_exact(comp) - exact) / exact))
+        worst_plain = max(worst_plain, float(abs(_exact(plain) - exact) / exact))
+    feps = float(np.finfo(np.float32).eps)
+    assert worst_comp <= 4 * feps, worst_comp
+    assert worst_plain > 100 * feps, worst_plain      # what the plain form loses there
+
+
+def test_chain_leaves_no_correction_symbol():
+    """eta1 (25) of theta1_hat is differentiated with its correction as a symbol AD sees as a
+    constant (derive/chain.py virtual_controls); build_chain substitutes it afterwards, so
+    none is left in the outputs or signals (tests/test_derive_chain.py checks that Omega_d'
+    still matches finite differences through the shell)."""
+    inputs, s, out = chain.build_chain(1)
+    names = {str(v) for e in list(out.values()) + [v for v in s.values() if isinstance(v, ca.SX)]
+             for v in ca.symvar(e)}
+    assert "eta1_corr" not in names and "eta1_corr" not in s
+    assert {"theta1_dot", "omega_d", "f_omega_d", "g_omega_d"} <= set(out)
