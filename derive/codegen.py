@@ -73,9 +73,13 @@ class GeneratedFunction:
     """Spec of one generated C function: name, doc, input layouts (struct pointers), one
     output layout, and the SX expressions (flat, row-major) per input/output."""
 
-    def __init__(self, name, doc, inputs, output, expr):
+    def __init__(self, name, doc, inputs, output, expr, paired=True):
         # inputs: list of (argname, Layout, flat SX symbol); output: (argname, Layout)
+        # paired: pair independent reciprocals (pair_reciprocals); only where the divisors are
+        # bounded (the step), never on config values of any magnitude (the derivation: a b
+        # under- or overflows where a and b are each representable)
         self.name, self.doc, self.inputs, self.output = name, doc, inputs, output
+        self.paired = paired
         out_name, out_layout = output
         expr = ca.densify(ca.SX(expr))
         if expr.shape != (out_layout.size, 1):
@@ -133,8 +137,9 @@ class GeneratedFunction:
             nodes.append(node)
         nodes, remap = self.share_reciprocals(nodes)
         outputs = [(acc, remap[n]) for acc, n in outputs]
-        nodes, remap = self.pair_reciprocals(nodes)
-        outputs = [(acc, remap[n]) for acc, n in outputs]
+        if self.paired:
+            nodes, remap = self.pair_reciprocals(nodes)
+            outputs = [(acc, remap[n]) for acc, n in outputs]
         nodes, remap = self.collapse_nested_selects(nodes, [n for _, n in outputs])
         return nodes, [(acc, remap[n]) for acc, n in outputs]
 

@@ -124,7 +124,7 @@ typedef struct {
 typedef char vtolgen_signals_is_packed[(sizeof(vtolgen_signals) == VTOLGEN_SIGNALS_SIZE * sizeof(vtolgen_real)) ? 1 : -1];
 
 /* Derived constants from the user's config (K_p = k1 Gamma_v^-1, k_alpha (24), ...).
- * ops: add 40, cmp 1, div 4, mul 77, total 122 */
+ * ops: add 40, cmp 1, div 6, mul 71, total 118 */
 void vtolgen_derive(const vtolgen_config *VTOLGEN_RESTRICT cfg, vtolgen_derived *VTOLGEN_RESTRICT par);
 
 /* One controller step, the chain (7)-(70): thrust, torque, estimate rates, Q_d, Omega_d.
