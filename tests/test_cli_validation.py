@@ -42,6 +42,7 @@ BAD_VALUES = [
     ("eps_alpha", "0.0", "ERR_EPS_ALPHA", "double"),
     ("eps_alpha", "[0.3, -0.3, 0.05]", "ERR_EPS_ALPHA", "double"),   # one margin per estimate
     ("eps_alpha", "[0.3, 0.3, 0.0]", "ERR_EPS_ALPHA", "double"),
+    ("eps_alpha", "[5.0, 0.3, 0.3]", "ERR_MU_D3_BAR", "double"),    # theta1_hat's margin in (59)
     ("delta_alpha", "0.0", "ERR_DELTA_ALPHA", "double"),
     ("delta_alpha", "1e-170", "ERR_DELTA_ALPHA", "double"),   # delta_alpha^2 underflows
     ("delta_r", "-1.0", "ERR_DELTA_R", "double"),

@@ -147,3 +147,18 @@ def test_toml_of_keeps_motors_and_runtime(tmp_path):
     back = config_mod.load(p)
     assert back.motors == cfg.motors and back.runtime == cfg.runtime
     assert np.array_equal(back.vector(), cfg.vector())
+
+
+def test_toml_of_writes_the_projection_margins_as_given(tmp_path):
+    """--write keeps the margins: one number for the paper's single margin, three (exactly,
+    not rounded to 6 digits) for per-estimate margins."""
+    for name, one in (("default.toml", True), ("crazyflie.toml", False)):
+        cfg = config_mod.load(CONFIGS / name)
+        if not one:
+            cfg = cfg.replace(eps_alpha=[0.3, 0.1234567891, 2.5e-4])
+        text = toml_of(cfg)
+        line = next(s for s in text.splitlines() if s.startswith("eps_alpha = "))
+        assert line.count(",") == (0 if one else 2), line
+        p = tmp_path / name
+        p.write_text(text)
+        assert np.array_equal(config_mod.load(p).values["eps_alpha"], cfg.values["eps_alpha"])

@@ -288,3 +288,17 @@ def test_admissible_extremes_with_anisotropic_gains(thm):
     assert ex["inf_u_t"] >= G.delta_mud(c) * (1 - 1e-12)
     assert ex["sup_u_t"] <= G.u_t_bar(c) * (1 + 1e-12)
     assert ex["sup_Phi_F"] <= math.sqrt(2) / G.delta_mud(c) * (1 + 1e-12)
+
+
+def test_58_59_use_the_margin_of_theta1_hat_only(thm):
+    """(58), (59) bound mu_d of (35), which holds theta1_hat: only its margin eps_alpha[0]
+    enters them (and the conditions built on delta_mud); the margins of theta2_hat and
+    theta3_hat change no condition but their own sign rows."""
+    e = thm.values["eps_alpha"]
+    others = thm.replace(eps_alpha=[e[0], 3 * e[1], 0.5 * e[2]])
+    assert G.mu_d_bar_58(others) == G.mu_d_bar_58(thm)
+    assert G.mu_d3_bar_59(others) == G.mu_d3_bar_59(thm)
+    assert G.delta_mud(others) == G.delta_mud(thm)
+    first = thm.replace(eps_alpha=[e[0] + 0.1, e[1], e[2]])
+    assert G.mu_d3_bar_59(first) == pytest.approx(G.mu_d3_bar_59(thm) + 0.1, rel=1e-14)
+    assert G.mu_d_bar_58(first) == pytest.approx(G.mu_d_bar_58(thm) + 0.1, rel=1e-14)
