@@ -63,7 +63,8 @@ def test_targets_are_all_reported(quick):
     names = [t["target"] for t in res["targets"]]
     for part in ("cycle lower bound <= 3000 per controller step",
                  "cycle lower bound <= 4000 per runtime step",
-                 "than every peer with runtime gains", "every preset of configs/"):
+                 "than every peer with runtime gains", "every preset of configs/",
+                 "heading extension: <= 3704 x86", "heading extension: <= 3209 Thumb"):
         assert any(part in n for n in names), (part, names)
     assert any("SymForce agrees" in n for n in names) == ("symforce_runtime" in IMPLS)
     assert not any("from Python" in n for n in names)   # the retired 500x target

@@ -52,6 +52,11 @@ TARGET_CYCLES_CONTROLLER = 3000   # Cortex-M4F cycle lower bound per step, net o
 TARGET_CYCLES_RUNTIME = 4000
 TARGET_FLOAT_ERR = 2e-6           # every output, every preset of configs/
 TARGET_SYMFORCE_AGREE = 1e-12     # SymForce's double against the generated double
+# the heading extension's budget: within 5 % of the controller's instructions per step before
+# it (x86 / Thumb, measured by this bench on the chain without the extension)
+HEADING_BASE_X86 = 3528
+HEADING_BASE_THUMB = 3056
+HEADING_BUDGET = 1.05
 QUOTED_PLAIN_X86 = 4700
 QUOTED_PLAIN_THUMB = 3900
 

@@ -50,7 +50,7 @@ from vtolgen.paths import ROOT
 from vtolgen.verify.bindings import cbuild
 from vtolgen.verify.bench.accuracy import accuracy, preset_accuracy, step_library, worst_fieldwise
 from vtolgen.verify.bench.host import dump_outputs, host_callgrind, python_timers, timed_rounds
-from vtolgen.verify.bench.impls import generated_dir, ARM_CC, ARM_CPU, ARM_OPT, ARM_RT, BENCH_DT_MAX, BENCH_HARNESS_DT, BenchError, Builder, HOST_OPT, IMPLS, PEERS, RUNTIME_GAIN_PEERS, TARGET_CYCLES_CONTROLLER, TARGET_CYCLES_RUNTIME, TARGET_FLOAT_ERR, TARGET_SYMFORCE_AGREE, TARGET_THUMB, TARGET_X86, _log
+from vtolgen.verify.bench.impls import generated_dir, ARM_CC, ARM_CPU, ARM_OPT, ARM_RT, BENCH_DT_MAX, BENCH_HARNESS_DT, BenchError, Builder, HOST_OPT, IMPLS, PEERS, RUNTIME_GAIN_PEERS, TARGET_CYCLES_CONTROLLER, TARGET_CYCLES_RUNTIME, TARGET_FLOAT_ERR, TARGET_SYMFORCE_AGREE, TARGET_THUMB, TARGET_X86, HEADING_BASE_THUMB, HEADING_BASE_X86, HEADING_BUDGET, _log
 from vtolgen.verify.bench.m4f import arm_measure
 
 # --- the run -------------------------------------------------------------------------------
@@ -223,6 +223,11 @@ def targets(res):
          "value": gen_arm, "unit": "instructions (vtolgen_controller, float)",
          "met": gen_arm <= TARGET_THUMB},
     ]
+    for isa, gen, base in (("x86", gen_x86, HEADING_BASE_X86), ("Thumb", gen_arm, HEADING_BASE_THUMB)):
+        limit = round(base * HEADING_BUDGET)
+        out.append({"target": f"heading extension: <= {limit} {isa} instructions per step "
+                              f"({base} before it, + {HEADING_BUDGET - 1:.0%})",
+                    "value": gen, "unit": "instructions (vtolgen_controller)", "met": gen <= limit})
     for runtime_only in (True, False):
         peers = [k for k in PEERS if not runtime_only or k in RUNTIME_GAIN_PEERS]
         for isa, table, gen in (("x86", lambda k: cg[f"{k}/controller/double"]["net"], gen_x86),
