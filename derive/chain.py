@@ -190,6 +190,16 @@ def Q_tilde_heading(Q_tilde_p, ch, sh):
     return ca.vertcat(ch * p0 + sh * p3, ch * p1 + sh * p2, ch * p2 - sh * p1, ch * p3 - sh * p0)
 
 
+def R_z_T_q_tilde_heading(Q_tilde_p, ch, sh):
+    """Heading extension: R(Q_z(psi))^T q~ for the q~ of Q_tilde_heading, from Q~_p = (p0, p)
+    directly: (ch p1 - sh p2, ch p2 + sh p1, ch p3 - sh p0). The x-y part of q~ is that of p
+    turned by -psi/2 and R(Q_z(psi))^T turns it by +psi, a net +psi/2; R^T keeps the z part
+    q~3. The same number as R_z_T_times(R_z_heading(ch, sh), q~) in exact arithmetic, with
+    neither cos psi nor sin psi (6 operations fewer, and fewer values kept alive)."""
+    p0, p1, p2, p3 = Q_tilde_p[0], Q_tilde_p[1], Q_tilde_p[2], Q_tilde_p[3]
+    return ca.vertcat(ch * p1 - sh * p2, ch * p2 + sh * p1, ch * p3 - sh * p0)
+
+
 def R_z_heading(ch, sh):
     """Heading extension: (cos psi, sin psi) from the half angles: the entries of R(Q_z(psi)) =
     [[cos, sin, 0], [-sin, cos, 0], [0, 0, 1]] (world -> body of the yaw, as R of the paper)."""
@@ -347,24 +357,27 @@ def virtual_controls(x, est, ref, P, n, heading=True, drag=False):
         ch, sh = Q_z_heading(ref["psi"])
         cs = R_z_heading(ch, sh)
         s["Q_d"] = Q_d_heading(s["Q_p"], ch, sh)
-        rot, rot_T = (lambda w: R_z_times(cs, w)), (lambda w: R_z_T_times(cs, w))
+        rot = (lambda w: R_z_times(cs, w))
     else:
         s["Q_d"] = s["Q_p"]
-        rot = rot_T = (lambda w: w)
+        rot = (lambda w: w)
     s["Phi_psi"] = ca.horzcat(*[rot(s["Phi"][:, j]) for j in range(3)])
     s["R"] = rot_R(x["q"])
     if heading:  # extension: Q~ = Q_z(psi)^-1 ⊙ (Q_p^-1 ⊙ Q), the same number as (20) with
         # Q_d = Q_p ⊙ Q_z(psi), fewer operations (Q_p has q_d3 = 0)
-        s["Q_tilde"] = Q_tilde_heading(Q_tilde_20(s["Q_p"], x["q"]), ch, sh)
+        Q_tilde_p = Q_tilde_20(s["Q_p"], x["q"])
+        s["Q_tilde"] = Q_tilde_heading(Q_tilde_p, ch, sh)
+        Rz_T_q_tilde = R_z_T_q_tilde_heading(Q_tilde_p, ch, sh)
     else:
         s["Q_tilde"] = Q_tilde_20(s["Q_d"], x["q"])
+        Rz_T_q_tilde = s["Q_tilde"][1:4]
     s["q_tilde"] = s["Q_tilde"][1:4]
     s["q_bar"] = q_bar_40(s["Q_tilde"])
     s["mu"] = mu_9(s["u_t"], s["R"], P["gravity"])
     s["mu_tilde"] = s["mu"] - s["mu_d"]  # (10)
     s["f_v1"] = f_v1_37(s["p_tilde"], s["v_tilde"], s["mu_tilde"], P)
     # (50): Phi^T q~; under the heading extension Phi_psi^T q~ = Phi^T R_z^T q~
-    s["PhiT_q"] = s["gamma_Phi"] * (s["Psi"].T @ rot_T(s["q_tilde"]))
+    s["PhiT_q"] = s["gamma_Phi"] * (s["Psi"].T @ Rz_T_q_tilde)
     s["tau2"] = tau2_50(s["v_tilde"], s["f_v1"], s["PhiT_q"], P)
     if drag:  # extension: tau2 - gamma_q D^T Phi^T q~
         s["DT_PhiT_q"] = P["gamma_q_drag_T"] @ s["PhiT_q"]

@@ -327,7 +327,7 @@ class GeneratedFunction:
         return order
 
     # an input whose last read is more than this many operations back is read again (below)
-    RELOAD_DISTANCE = 80
+    RELOAD_DISTANCE = 70
 
     def body(self):
         """The C function in the sections of SymForce's generated functions: the inputs, the
@@ -344,9 +344,10 @@ class GeneratedFunction:
         operations in between (which spills it: a store and a load, against one load);
         elsewhere a plain read, which the compiler merges with the first (x86 folds a spilled
         value into the arithmetic instruction that uses it). Measured on the controller
-        (arm-none-eabi-gcc -O2, Cortex-M4F, `vtolgen bench` states): 3272 Thumb instructions
-        per step without the second reads, 3206 / 3177 / 3161 / 3184 / 3169 with distances
-        40 / 60 / 80 / 100 / 150; x86 unchanged (3880)."""
+        (arm-none-eabi-gcc -O2, Cortex-M4F, `vtolgen bench` states): 3362 Thumb instructions
+        per step without the second reads, 3258 / 3221 / 3203 / 3204 / 3224 / 3209 / 3204 /
+        3230 with distances 40 / 50 / 60 / 70 / 80 / 100 / 120 / 150 (the register
+        allocation moves the count by ~+-15 between neighbouring distances); x86 unchanged."""
         nodes, outputs = self.nodes, self.outputs
         order = self.schedule(nodes, outputs)
         name = {n: nodes[n][1] for n in order if nodes[n][0] == "const"}

@@ -242,3 +242,29 @@ def test_omega_d_dot_matches_finite_differences_with_heading(cfg, sym):
     n = sum(compared.values())
     print("Omega_d' with heading, AD vs finite differences: worst relative error", worst, n)
     assert n >= 500 and worst <= 1e-6, worst
+
+
+def test_rotated_q_tilde_of_tau2_is_R_z_transpose_times_q_tilde():
+    """(50) under the heading extension uses Phi_psi^T q~ = Phi^T R(Q_z(psi))^T q~, formed by
+    chain.R_z_T_q_tilde_heading from Q~_p without cos psi, sin psi: the same polynomial in
+    (ch, sh, p) as R_z_T_times(R_z_heading(ch, sh), Q_tilde_heading(Q~_p, ch, sh)) (sympy,
+    exact), and the same numbers to rounding (CasADi)."""
+    import sympy as sp
+    ch, sh, p0, p1, p2, p3 = sp.symbols("ch sh p0 p1 p2 p3", real=True)
+    c, s = ch * ch - sh * sh, 2 * ch * sh                       # R_z_heading
+    q = (ch * p1 + sh * p2, ch * p2 - sh * p1, ch * p3 - sh * p0)  # Q_tilde_heading, vector part
+    rotated = (c * q[0] - s * q[1], c * q[1] + s * q[0], q[2])     # R_z_T_times
+    direct = (ch * p1 - sh * p2, ch * p2 + sh * p1, ch * p3 - sh * p0)
+    # on the unit circle ch^2 + sh^2 = 1 (half angles of psi)
+    for a, b in zip(rotated, direct):
+        assert sp.simplify((a - b).subs(ch, sp.cos(sp.Symbol("t") / 2)).subs(sh, sp.sin(sp.Symbol("t") / 2))) == 0
+    P, psi = ca.SX.sym("P", 4), ca.SX.sym("psi")
+    chs = chain.Q_z_heading(psi)
+    f = ca.Function("f", [P, psi], [chain.R_z_T_q_tilde_heading(P, *chs),
+                                    chain.R_z_T_times(chain.R_z_heading(*chs),
+                                                      chain.Q_tilde_heading(P, *chs)[1:4])])
+    rng = np.random.default_rng(8)
+    for _ in range(500):
+        Pv = rng.normal(size=4)
+        a, b = (np.asarray(v).ravel() for v in f(Pv, rng.uniform(-7, 7)))
+        assert np.max(np.abs(a - b)) <= 8 * np.finfo(float).eps * np.max(np.abs(b)), (a, b)
