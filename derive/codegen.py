@@ -73,11 +73,12 @@ class GeneratedFunction:
     """Spec of one generated C function: name, doc, input layouts (struct pointers), one
     output layout, and the SX expressions (flat, row-major) per input/output."""
 
-    def __init__(self, name, doc, inputs, output, expr, paired=True):
+    def __init__(self, name, doc, inputs, output, expr, paired=False):
         # inputs: list of (argname, Layout, flat SX symbol); output: (argname, Layout)
         # paired: pair independent reciprocals (pair_reciprocals); only where the divisors are
-        # bounded (the step), never on config values of any magnitude (the derivation: a b
-        # under- or overflows where a and b are each representable)
+        # bounded, never on config values of any magnitude (the derivation: a b under- or
+        # overflows where a and b are each representable). No generated function uses it
+        # now (measured on the step: see pair_reciprocals).
         self.name, self.doc, self.inputs, self.output = name, doc, inputs, output
         self.paired = paired
         out_name, out_layout = output
@@ -180,11 +181,13 @@ class GeneratedFunction:
         """1/a and 1/b, neither divisor depending on the other reciprocal -> d = 1/(a b),
         1/a = b d, 1/b = a d: one division instead of two (14 cycles each on a Cortex-M4F FPU)
         for three products, two roundings more (each reciprocal is paired with the latest
-        unpaired one it is independent of). Measured on the controller: 11 -> 7 divisions,
-        cycle bound 3382 -> 3344, Thumb 3161 -> 3175 instructions per step, x86 3880 -> 3883.
-        The divisors paired are >= 1 or bounded away from 0 by the runtime's checks (the
-        (1 + u^T u)^(1/2) of z (29), u_t and c_1 of (14), (19), the root of eta2 (26)), and
-        their products are far from the float range for inputs within VTOLGEN_RT_INPUT_MAX.
+        unpaired one it is independent of). Measured on the controller (`vtolgen bench`
+        states and presets): 11 -> 7 divisions, cycle bound 3416 -> 3374, but Thumb 3194 ->
+        3204 and x86 3955 -> 3963 instructions per step, and the extra roundings in Omega_d
+        move the worst float error of three presets up (hummingbird 3.6e-6 -> 6.5e-6, theorem
+        2.6e-6 -> 4.1e-6, crazyflie-theorem 4.1e-6 -> 4.9e-6; two down: crazyflie 5.9e-6 ->
+        4.2e-6, default 7.3e-6 -> 7.1e-6): not used for the step. Where it is used, the divisors
+        must be bounded away from 0 and their products far from the float range.
         Returns the new nodes (in a topological order) and the map old index -> new index."""
         anc = []
         for n, (kind, op, args) in enumerate(nodes):

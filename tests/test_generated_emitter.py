@@ -1,5 +1,6 @@
 """The emitter's rewrites of the SX graph (derive/codegen.py): shared reciprocals (with the
-halved reciprocal of b + b), independent reciprocals paired into one division, nested
+halved reciprocal of b + b), independent reciprocals paired into one division (an option no
+generated function uses), nested
 if_else_zero collapsed, inputs read again far from their last read. Each is checked by
 evaluating the emitted node list in Python (IEEE double, the C semantics of each template)
 against CasADi's own evaluation of the Function, on both sides of every branch, and by the
@@ -44,12 +45,12 @@ def run_nodes(fn, flat_inputs):
     return np.array([val[n] for _, n in fn.outputs])
 
 
-def small_function(expr_of):
+def small_function(expr_of, paired=False):
     u = ca.SX.sym("u", 3)
     lay_in = Layout("small_in", [Field("u", (3,), "")], "")
     out = ca.densify(ca.SX(expr_of(u)))
     lay_out = Layout("small_out", [Field("y", (out.shape[0],), "")], "")
-    return GeneratedFunction("small", "", [("in", lay_in, u)], ("out", lay_out), out)
+    return GeneratedFunction("small", "", [("in", lay_in, u)], ("out", lay_out), out, paired=paired)
 
 
 def ops_of(fn, *ops):
@@ -81,7 +82,8 @@ def test_independent_reciprocals_share_one_division():
         r2 = 1 / (2 + u[1] * u[1])
         r3 = 1 / (3 + u[2] * u[2] * r1)
         return ca.vertcat(u[2] * r1, u[0] * r2, u[1] * r2, r3 * r1, u[0] * r3)
-    fn = small_function(expr)
+    assert ops_of(small_function(expr), ca.OP_DIV, ca.OP_INV) == 3
+    fn = small_function(expr, paired=True)
     assert ops_of(fn, ca.OP_DIV, ca.OP_INV) == 2
     rng = np.random.default_rng(6)
     for _ in range(200):
