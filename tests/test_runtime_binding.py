@@ -105,3 +105,46 @@ def test_mu_d_precheck_equals_generated_mu_d(cfg):
         _, out = ctl.step(x, ref, DT)
         # same formula (35), written by hand vs emitted by CasADi: rounding-level agreement
         np.testing.assert_allclose(mu, out[o:o + 3], rtol=0, atol=1e-13 * (1 + np.abs(mu).max()))
+
+
+@pytest.mark.parametrize("precision", ["double", "float"])
+def test_singularity_check_fast_path_never_skips_a_singular_step(cfg, precision):
+    """The step's check of section 6 skips forming mu_d when |z| < 1 in (35) bounds mu_d3
+    below g with a margin (runtime/vtolgen_runtime.c singular_check_passes). Wherever that
+    bound holds, the full check on the runtime's own mu_d passes too; and a step the full check
+    rejects is ERR_SINGULAR. References and estimates across the singular set (r''_3 around g)."""
+    from vtolgen.derive.params import DERIVED
+    from vtolgen.validation import SINGULAR_TOL
+    from vtolgen.verify.bindings.backends import CasadiBackend
+    ctl = Runtime(cfg, precision, dt_max=0.05)
+    dt = ctl.dtype
+    g = dt(cfg.values["gravity"])
+    tol_g = dt(SINGULAR_TOL[precision]) * g
+    P = DERIVED.unpack(np.asarray(CasadiBackend(cfg).par).ravel())
+    kz = np.linalg.norm(np.asarray(P["K_p"]).reshape(3, 3)[2]) + abs(float(P["K_v"]))
+    rng = np.random.default_rng(17)
+    fast, rejected = 0, 0
+    for k, (x, est, ref) in enumerate(random_cases(cfg, 400, seed=23)):
+        ref = ref.copy()
+        ref[6:9] = rng.normal(size=3) * rng.choice([0.1, 1.0, 3.0])
+        ref[8] = float(g) + rng.uniform(-3.0 * kz - 2.0, 3.0)   # r''_3 across g
+        ctl.estimates = est
+        e = ctl.estimates
+        mu = ctl.mu_d(x, ref).astype(dt)
+        if k % 2:   # mu_d (35) is r'' minus the rest: move the horizontal part of mu_d to ~0
+            ref[6:8] -= mu[:2] * (1 - 10.0 ** rng.uniform(-9, 0))
+            mu = ctl.mu_d(x, ref).astype(dt)
+        a = g - mu[2]
+        u_t = np.sqrt((mu[0] * mu[0] + mu[1] * mu[1]) + a * a)
+        c1_ok = (u_t + a > tol_g) if a >= 0 else (mu[0] * mu[0] + mu[1] * mu[1] > tol_g * (u_t - a))
+        full_ok = bool(u_t > tol_g and c1_ok)
+        bound = (ref[8] - e[2]) + kz
+        size = abs(ref[8]) + abs(e[2]) + kz + float(g)
+        if bound < float(g) - (2 * float(tol_g) + size / 1024):
+            fast += 1
+            assert full_ok, (x, e, ref)
+        st, _ = ctl.step(x, ref, DT)
+        if not full_ok:
+            rejected += 1
+            assert st == "ERR_SINGULAR", st
+    assert fast > 50 and rejected > 20, (fast, rejected)
