@@ -57,10 +57,14 @@ extern "C" void vtolgen_controller(const vtolgen_state *x, const vtolgen_estimat
 
 
 def _key(form, n, par_values):
+    """The cache key of generated SymForce sources: this folder's sources, SymForce's version,
+    the form, n, the baked values, and the derived-constants layout the wrapper indexes (a
+    field added to vtolgen_derived moves the offsets the wrapper was written with)."""
     import symforce
     h = hashlib.sha256()
     for p in sorted(HERE.glob("*.py")):
         h.update(p.read_bytes())
+    h.update(repr(sorted(param_offsets().items())).encode())
     h.update(f"{symforce.__version__} {form} {n} {list(par_values) if par_values is not None else ''}"
              .encode())
     return h.hexdigest()[:16]
