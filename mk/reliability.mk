@@ -98,7 +98,11 @@ reliability-determinism: $(STAMP) $(DEPS_STAMP)
 # cppcheck on the shipped C (runtime/: the library and its examples) and on the C around it
 # (tests/c/, verify/reliability/ fuzz and soak drivers, verify/m4f/ start-up) in both precisions, and on generated/ in one: generated/*.c contain no
 # preprocessor conditional, the float build only changes vtolgen_real.h's typedef and literal
-# suffix, and one configuration of the two large files costs ~50 s. Suppressions, each with
+# suffix. There one configuration is checked, named by -DVTOLGEN_CPPCHECK (a -D makes cppcheck
+# check only the configuration given): the C99, non-ARM build (VTOLGEN_RELOAD a plain read,
+# VTOLGEN_RESTRICT restrict). Left to cppcheck, vtolgen_real.h's conditionals (__arm__,
+# __cplusplus, __FAST_MATH__) would each be a configuration of its own, and one configuration of
+# each of the two large files costs ~6 min on one core (the two run in parallel). Suppressions, each with
 # its reason: mk/reliability-cppcheck.suppressions. Results are cached in build/.
 # clang-tidy (path-sensitive clang static analyzer, bugprone, cert) on the shipped C only
 # (runtime/*.c, generated/*.c), both precisions: on the test programs its cert-err33-c (unused
@@ -117,7 +121,7 @@ lint-cppcheck: | $(DEPS_STAMP)
 	@mkdir -p $(REL_BUILD)/cppcheck-double $(REL_BUILD)/cppcheck-float $(REL_BUILD)/cppcheck-gen
 	$(REL_CPPCHECK) -UVTOLGEN_FLOAT --cppcheck-build-dir=$(REL_BUILD)/cppcheck-double $(REL_CPPCHECK_DIRS)
 	$(REL_CPPCHECK) -DVTOLGEN_FLOAT --cppcheck-build-dir=$(REL_BUILD)/cppcheck-float $(REL_CPPCHECK_DIRS)
-	$(REL_CPPCHECK) -j2 -UVTOLGEN_FLOAT --cppcheck-build-dir=$(REL_BUILD)/cppcheck-gen generated
+	$(REL_CPPCHECK) -j2 -UVTOLGEN_FLOAT -DVTOLGEN_CPPCHECK --cppcheck-build-dir=$(REL_BUILD)/cppcheck-gen generated
 
 lint-clang-tidy: | $(DEPS_STAMP)
 	@command -v clang-tidy >/dev/null || { echo "lint: clang-tidy is not installed (it is in the Makefile's APT_PACKAGES: rm $(DEPS_STAMP) && make deps)"; exit 1; }
