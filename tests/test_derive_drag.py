@@ -13,9 +13,9 @@ import pytest
 
 from vtolgen.derive import chain, generate
 from vtolgen.derive.params import config_layout, derived_layout
-from vtolgen.derive.so3 import S, Z_HAT
 from vtolgen.paths import GENERATED
 from vtolgen.verify.bindings.random_cases import random_cases
+from vtolgen.verify.paper import identities
 from vtolgen.verify.paper.design_trajectory import circle_reference, omega_d_fd_vs_ad, random_attitude
 
 # a drag that is not diagonal, not symmetric (the identities hold for any constant D; the
@@ -47,20 +47,6 @@ def fn(sym, exprs, extra=()):
     args = [inputs[k][0] for k in ("x", "est", "ref", "par")]
     f = ca.Function("f", args + list(extra), exprs)
     return lambda x, est, ref, *more: [np.asarray(v) for v in f(x, est, ref, par, *more)]
-
-
-def _rates(inputs, s, theta_a):
-    x, est, ref = inputs["x"][1], inputs["est"][1], inputs["ref"][1]
-    return chain.design_model_rates(x, est, ref, s, theta_a)
-
-
-def _flat(xdot, estdot, refdot):
-    return [chain.STATE.flatten_sx(xdot), chain.ESTIMATES.flatten_sx(estdot),
-            chain.REFERENCE.flatten_sx(refdot)]
-
-
-def _flats(inputs):
-    return [inputs[k][0] for k in ("x", "est", "ref")]
 
 
 # --- the flag off ----------------------------------------------------------------------------
@@ -130,10 +116,10 @@ def test_error_dynamics_unchanged_and_g_mu_d(dcfg, sym, drag_cases):
     inputs, s, par = sym
     est, P = inputs["est"][1], inputs["par"][1]
     theta_a = ca.SX.sym("ta", 3)
-    rates = _flat(*_rates(inputs, s, theta_a))
-    v_tilde_dot = chain.time_derivative(s["v_tilde"], _flats(inputs), rates)
+    rates = identities.flat_rates(*identities.design_rates(inputs, s, theta_a))
+    v_tilde_dot = chain.time_derivative(s["v_tilde"], identities.flats(inputs), rates)
     theta1_tilde = theta_a - est["theta1"] - P["k_theta"] * chain.z_29(s["v_tilde"])      # (28)
-    mu_d_dot = chain.time_derivative(s["mu_d"], _flats(inputs), rates)
+    mu_d_dot = chain.time_derivative(s["mu_d"], identities.flats(inputs), rates)
     assert ca.is_linear(mu_d_dot, theta_a)
     g_mu_d = ca.jacobian(mu_d_dot, theta_a)
     f = fn(sym, [v_tilde_dot - (s["f_v1"] + theta1_tilde), v_tilde_dot,
@@ -145,43 +131,13 @@ def test_error_dynamics_unchanged_and_g_mu_d(dcfg, sym, drag_cases):
         assert np.max(np.abs(d2)) <= 1e-14 * max(1.0, np.max(np.abs(a2)))
 
 
-def _V1_terms(inputs, s, theta_a):
-    """V1 of (48) and the right-hand side of (57) in the paper's form (W1 (54), W2 (55)), with
-    Phi_psi of the heading extension (Phi when psi = 0)."""
-    x, est, P = inputs["x"][1], inputs["est"][1], inputs["par"][1]
-    v_tilde, p_tilde, q_tilde, Phi = s["v_tilde"], s["p_tilde"], s["q_tilde"], s["Phi_psi"]
-    k1 = (P["K_p"] @ P["Gamma_v"])[0, 0]
-    theta1_tilde = theta_a - est["theta1"] - P["k_theta"] * chain.z_29(v_tilde)              # (28)
-    V1 = (k1 * ca.sqrt(1 + ca.dot(p_tilde, p_tilde)) + 0.5 * ca.dot(v_tilde, P["Gamma_v"] @ v_tilde)
-          + 2 * P["gamma_q"] * (1 - s["Q_tilde"][0])
-          + ca.dot(theta1_tilde, theta1_tilde) / (2 * P["gamma_theta1"]))
-    ph_v = chain.phi_30(v_tilde)
-    W1 = P["k_v"] ** 2 * ph_v                                                               # (54)
-    W2 = (-2 * P["k_v"] * s["u_t"] * (ph_v @ s["R"].T @ S(s["q_bar"]))
-          - P["gamma_theta1"] * P["gamma_q"] * P["K_v"] * (ph_v @ Phi.T))                    # (55)
-    common = (-P["k_theta_over_gamma_theta1"] * ca.dot(theta1_tilde, ph_v @ theta1_tilde)
-              - P["k_v"] * ca.dot(v_tilde, P["Gamma_v"] @ chain.z_29(v_tilde))
-              - P["gamma_q"] * ca.dot(q_tilde, Phi @ (W1 @ chain.z_29(v_tilde)))
-              - P["gamma_q"] * ca.dot(q_tilde, (P["K_q"] + Phi @ W2) @ q_tilde)
-              - ca.dot(theta1_tilde, s["alpha1"]))
-    rhs57 = common + P["gamma_q"] * ca.dot(q_tilde, x["omega"] - s["Omega_d"])
-    return V1, rhs57, common
-
-
 def test_V1_dot_57_along_the_drag_model(sym, drag_cases):
     """d/dt V1 (48) by AD along v' = mu + theta_a - D v equals (57) as printed (W1, W2 of the
     paper): the drag terms of mu_d' are all cancelled by Omega_d (through h_beta1) or by the
-    tuning function tau2 (the theta1~ term)."""
+    tuning function tau2 (the theta1~ term) (verify/paper/identities.py)."""
     inputs, s, par = sym
-    theta_a = ca.SX.sym("ta", 3)
-    V1, rhs, _ = _V1_terms(inputs, s, theta_a)
-    V1_dot = chain.time_derivative(V1, _flats(inputs), _flat(*_rates(inputs, s, theta_a)))
-    f = fn(sym, [V1_dot - rhs, V1_dot], [theta_a])
-    rng = np.random.default_rng(7)
-    worst = 0.0
-    for x, est, ref in drag_cases:
-        d, vd = f(x, est, ref, rng.normal(size=3))
-        worst = max(worst, abs(d.item()) / max(abs(vd.item()), 1.0))
+    worst = identities.worst_relative_residual(identities.V1_dot_57(inputs, s, par),
+                                               drag_cases, 1, seed=7)
     print("(57) along the drag model: worst relative residual", worst)
     assert worst <= 1e-10, worst
 
@@ -203,8 +159,8 @@ def test_V1_dot_57_breaks_without_the_drag_terms(sym, drag_cases):
     s2["Omega_d"] = chain.Omega_d_56(Phi_h, s["u_t"], s["q_bar"], s["R"], s["v_tilde"],
                                      s["q_tilde"], P)
     theta_a = ca.SX.sym("ta", 3)
-    V1, rhs, _ = _V1_terms(inputs, s2, theta_a)
-    V1_dot = chain.time_derivative(V1, _flats(inputs), _flat(*_rates(inputs, s2, theta_a)))
+    V1, rhs, _ = identities.V1_terms(inputs, s2, theta_a)
+    V1_dot = chain.time_derivative(V1, identities.flats(inputs), identities.flat_rates(*identities.design_rates(inputs, s2, theta_a)))
     f = fn(sym, [V1_dot - rhs, V1_dot], [theta_a])
     rng = np.random.default_rng(7)
     worst = max(abs(f(x_, e_, r_, rng.normal(size=3))[0].item()) / max(
@@ -224,49 +180,18 @@ def test_V2_dot_exact_along_the_drag_model(sym, drag_cases):
     -S(Omega) I_b Omega + S(z) R theta_b + u) equals the exact V2' (the terms of (71) before the
     bounds, plus the three projection terms)."""
     inputs, s, par = sym
-    x, est, P = inputs["x"][1], inputs["est"][1], inputs["par"][1]
-    theta_a, theta_b = ca.SX.sym("ta", 3), ca.SX.sym("tb", 3)
-    V1, _, common = _V1_terms(inputs, s, theta_a)
-    Om_tilde = s["Omega_tilde"]
-    th2, th3 = theta_a - est["theta2"], theta_b - est["theta3"]
-    V2 = (V1 + 0.5 * ca.dot(Om_tilde, P["inertia"] @ Om_tilde)
-          + ca.dot(th2, th2) / (2 * P["gamma_theta2"]) + ca.dot(th3, th3) / (2 * P["gamma_theta3"]))
-    xdot, estdot, refdot = _rates(inputs, s, theta_a)
-    Om = x["omega"]
-    xdot = dict(xdot, omega=ca.solve(P["inertia"], -ca.cross(Om, P["inertia"] @ Om)
-                                     + S(Z_HAT) @ (s["R"] @ theta_b) + s["torque"]))      # (6)
-    estdot = dict(estdot, theta2=s["theta2_dot"], theta3=s["theta3_dot"])
-    V2_dot = chain.time_derivative(V2, _flats(inputs), _flat(xdot, estdot, refdot))
-    tau2 = -s["gT_Ib_Omega_tilde"]                                                           # (69)
-    tau3 = -(s["R"].T @ ca.cross(Z_HAT, Om_tilde))                                          # (70)
-    alpha2 = s["theta2_dot"] / P["gamma_theta2"] - tau2
-    alpha3 = s["theta3_dot"] / P["gamma_theta3"] - tau3
-    rhs = common - ca.dot(Om_tilde, P["K_w"] @ Om_tilde) - ca.dot(th2, alpha2) - ca.dot(th3, alpha3)
-    f = fn(sym, [V2_dot - rhs, V2_dot], [theta_a, theta_b])
-    rng = np.random.default_rng(8)
-    worst = 0.0
-    for x_v, est_v, ref_v in drag_cases:
-        d, vd = f(x_v, est_v, ref_v, rng.normal(size=3), rng.normal(size=3))
-        worst = max(worst, abs(d.item()) / max(abs(vd.item()), 1.0))
+    worst = identities.worst_relative_residual(identities.V2_dot_exact(inputs, s, par),
+                                               drag_cases, 2, seed=8)
     print("exact V2' along the drag model: worst relative residual", worst)
     assert worst <= 1e-9, worst
 
 
 def test_omega_d_dot_affine_and_step_form_with_drag(sym, drag_cases):
-    """(65) along the drag model: Omega_d' affine in theta_a (build_chain raises otherwise:
-    checked again), g_Od = dOmega_d/dv (theta_a still enters only through v'), and the step
-    form (forward sweep with theta_a := theta2_hat, reverse sweep w.r.t. v) equals the
-    explicit split."""
+    """(65) along the drag model: Omega_d' affine in theta_a, g_Od = dOmega_d/dv (theta_a still
+    enters only through v'), and the step form (forward sweep with theta_a := theta2_hat,
+    reverse sweep w.r.t. v) equals the explicit split."""
     inputs, s, par = sym
-    assert ca.is_linear(s["Omega_d_dot"], s["theta_a"])
-    jac = ca.jacobian(s["Omega_d"], inputs["x"][0])[:, 3:6]
-    f = fn(sym, [s["g_Od"] - jac, jac, s["torque"] - s["torque_explicit"], s["torque_explicit"],
-                 s["theta2_dot"] - s["theta2_dot_explicit"], s["theta2_dot_explicit"]])
-    for x, est, ref in drag_cases[:300]:
-        dg, j, dt, t, dth, th = f(x, est, ref)
-        assert np.max(np.abs(dg)) <= 1e-10 * np.max(np.abs(j))
-        assert np.max(np.abs(dt)) <= 1e-12 * max(1.0, np.max(np.abs(t)))
-        assert np.max(np.abs(dth)) <= 1e-12 * max(1.0, np.max(np.abs(th)))
+    identities.check_step_form(inputs, s, par, drag_cases[:300])
 
 
 def test_omega_d_dot_matches_finite_differences_along_the_drag_model(dcfg, sym):

@@ -7,8 +7,9 @@ import numpy as np
 import pytest
 
 from vtolgen.derive import chain, generate
-from vtolgen.derive.so3 import S, Z_HAT, quat_inv, quat_mul_2, rot_R
+from vtolgen.derive.so3 import Z_HAT, quat_inv, quat_mul_2, rot_R
 from vtolgen.verify.bindings.random_cases import random_cases
+from vtolgen.verify.paper import identities
 from vtolgen.verify.paper.design_trajectory import circle_reference, omega_d_fd_vs_ad, random_attitude
 
 
@@ -129,52 +130,13 @@ def test_lemma2_with_heading(cfg):
         assert np.max(np.abs(np.asarray(d))) <= 1e-12 * max(1.0, np.max(np.abs(np.asarray(l))))
 
 
-def _design_rates(inputs, s, theta_a):
-    x, est, ref = inputs["x"][1], inputs["est"][1], inputs["ref"][1]
-    return chain.design_model_rates(x, est, ref, s, theta_a)
-
-
-def _flat(xdot, estdot, refdot):
-    return [chain.STATE.flatten_sx(xdot), chain.ESTIMATES.flatten_sx(estdot),
-            chain.REFERENCE.flatten_sx(refdot)]
-
-
-def _V1_terms(inputs, s, theta_a):
-    """V1 of (48) and the right-hand side of (57) with Phi -> Phi_psi, W2 of (55) with
-    Phi_psi^T (the heading extension)."""
-    x, est, P = inputs["x"][1], inputs["est"][1], inputs["par"][1]
-    v_tilde, p_tilde, q_tilde, Phi = s["v_tilde"], s["p_tilde"], s["q_tilde"], s["Phi_psi"]
-    k1 = (P["K_p"] @ P["Gamma_v"])[0, 0]
-    theta1_tilde = theta_a - est["theta1"] - P["k_theta"] * chain.z_29(v_tilde)              # (28)
-    V1 = (k1 * ca.sqrt(1 + ca.dot(p_tilde, p_tilde)) + 0.5 * ca.dot(v_tilde, P["Gamma_v"] @ v_tilde)
-          + 2 * P["gamma_q"] * (1 - s["Q_tilde"][0]) + ca.dot(theta1_tilde, theta1_tilde) / (2 * P["gamma_theta1"]))
-    ph_v = chain.phi_30(v_tilde)
-    W1 = P["k_v"] ** 2 * ph_v                                                         # (54)
-    W2 = (-2 * P["k_v"] * s["u_t"] * (ph_v @ s["R"].T @ S(s["q_bar"]))
-          - P["gamma_theta1"] * P["gamma_q"] * P["K_v"] * (ph_v @ Phi.T))                         # (55)
-    common = (-P["k_theta_over_gamma_theta1"] * ca.dot(theta1_tilde, ph_v @ theta1_tilde)
-              - P["k_v"] * ca.dot(v_tilde, P["Gamma_v"] @ chain.z_29(v_tilde))
-              - P["gamma_q"] * ca.dot(q_tilde, Phi @ (W1 @ chain.z_29(v_tilde)))
-              - P["gamma_q"] * ca.dot(q_tilde, (P["K_q"] + Phi @ W2) @ q_tilde)
-              - ca.dot(theta1_tilde, s["alpha1"]))
-    rhs57 = common + P["gamma_q"] * ca.dot(q_tilde, x["omega"] - s["Omega_d"])
-    return V1, rhs57, common
-
-
 def test_V1_dot_57_with_heading(cfg, sym, heading_cases):
     """d/dt V1 (48) by AD along the design model (psi' and psi'' in the rates) = (57) with
-    Phi_psi = R(Q_z(psi)) Phi: the identity carries over (Omega_d cancels psi' z_hat)."""
+    Phi_psi = R(Q_z(psi)) Phi: the identity carries over (Omega_d cancels psi' z_hat)
+    (verify/paper/identities.py)."""
     inputs, s, par = sym
-    theta_a = ca.SX.sym("ta", 3)
-    V1, rhs, _ = _V1_terms(inputs, s, theta_a)
-    flats = [inputs[k][0] for k in ("x", "est", "ref")]
-    V1_dot = chain.time_derivative(V1, flats, _flat(*_design_rates(inputs, s, theta_a)))
-    f = fn(sym, [V1_dot - rhs, V1_dot], [theta_a])
-    rng = np.random.default_rng(7)
-    worst = 0.0
-    for x, est, ref in heading_cases:
-        d, vd = f(x, est, ref, rng.normal(size=3))
-        worst = max(worst, abs(d.item()) / max(abs(vd.item()), 1.0))
+    worst = identities.worst_relative_residual(identities.V1_dot_57(inputs, s, par),
+                                               heading_cases, 1, seed=7)
     print("(57) with heading: worst relative residual", worst)
     assert worst <= 1e-10, worst
 
@@ -184,48 +146,17 @@ def test_V2_dot_exact_with_heading(cfg, sym, heading_cases):
     -S(Omega) I_b Omega + S(z) R theta_b + u) equals the exact V2' (the terms of (71) before the
     bounds, plus the three projection terms), with the heading."""
     inputs, s, par = sym
-    x, est, P = inputs["x"][1], inputs["est"][1], inputs["par"][1]
-    theta_a, theta_b = ca.SX.sym("ta", 3), ca.SX.sym("tb", 3)
-    V1, _, common = _V1_terms(inputs, s, theta_a)
-    Om_tilde = s["Omega_tilde"]
-    th2, th3 = theta_a - est["theta2"], theta_b - est["theta3"]
-    V2 = (V1 + 0.5 * ca.dot(Om_tilde, P["inertia"] @ Om_tilde) + ca.dot(th2, th2) / (2 * P["gamma_theta2"])
-          + ca.dot(th3, th3) / (2 * P["gamma_theta3"]))
-    xdot, estdot, refdot = _design_rates(inputs, s, theta_a)
-    Om = x["omega"]
-    xdot = dict(xdot, omega=ca.solve(P["inertia"], -ca.cross(Om, P["inertia"] @ Om)
-                                     + S(Z_HAT) @ (s["R"] @ theta_b) + s["torque"]))      # (6)
-    estdot = dict(estdot, theta2=s["theta2_dot"], theta3=s["theta3_dot"])
-    flats = [inputs[k][0] for k in ("x", "est", "ref")]
-    V2_dot = chain.time_derivative(V2, flats, _flat(xdot, estdot, refdot))
-    tau2 = -s["gT_Ib_Omega_tilde"]                                                           # (69)
-    tau3 = -(s["R"].T @ ca.cross(Z_HAT, Om_tilde))                                          # (70)
-    alpha2 = s["theta2_dot"] / P["gamma_theta2"] - tau2
-    alpha3 = s["theta3_dot"] / P["gamma_theta3"] - tau3
-    rhs = (common - ca.dot(Om_tilde, P["K_w"] @ Om_tilde) - ca.dot(th2, alpha2) - ca.dot(th3, alpha3))
-    f = fn(sym, [V2_dot - rhs, V2_dot], [theta_a, theta_b])
-    rng = np.random.default_rng(8)
-    worst = 0.0
-    for x_v, est_v, ref_v in heading_cases:
-        d, vd = f(x_v, est_v, ref_v, rng.normal(size=3), rng.normal(size=3))
-        worst = max(worst, abs(d.item()) / max(abs(vd.item()), 1.0))
+    worst = identities.worst_relative_residual(identities.V2_dot_exact(inputs, s, par),
+                                               heading_cases, 2, seed=8)
     print("exact V2' with heading: worst relative residual", worst)
     assert worst <= 1e-9, worst
 
 
 def test_omega_d_dot_affine_in_theta_a_with_heading(cfg, sym, heading_cases):
-    """(65) with the heading: Omega_d' is affine in theta_a (build_chain raises otherwise:
-    checked again here), g_Od = dOmega_d/dv, and the step form equals the explicit split."""
+    """(65) with the heading: Omega_d' is affine in theta_a, g_Od = dOmega_d/dv, and the step
+    form equals the explicit split."""
     inputs, s, par = sym
-    assert ca.is_linear(s["Omega_d_dot"], s["theta_a"])
-    jac = ca.jacobian(s["Omega_d"], inputs["x"][0])[:, 3:6]
-    f = fn(sym, [s["g_Od"] - jac, jac, s["torque"] - s["torque_explicit"], s["torque_explicit"],
-                 s["theta2_dot"] - s["theta2_dot_explicit"], s["theta2_dot_explicit"]])
-    for x, est, ref in heading_cases[:300]:
-        dg, j, dt, t, dth, th = f(x, est, ref)
-        assert np.max(np.abs(dg)) <= 1e-10 * np.max(np.abs(j))
-        assert np.max(np.abs(dt)) <= 1e-12 * max(1.0, np.max(np.abs(t)))
-        assert np.max(np.abs(dth)) <= 1e-12 * max(1.0, np.max(np.abs(th)))
+    identities.check_step_form(inputs, s, par, heading_cases[:300])
 
 
 def test_omega_d_dot_matches_finite_differences_with_heading(cfg, sym):
