@@ -219,11 +219,16 @@ typedef struct {{
 """
 
 
-def write(cfg, out, dt_max=None, config_label=None):
-    text = render(cfg, dt_max, config_label)
+def write_text(out, text):
+    """Write text to out (parents created) through a temporary file renamed over it, so that a
+    reader (make, a compiler) never sees a half-written header. Returns the Path."""
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_name(out.name + ".tmp")
     tmp.write_text(text)
     tmp.replace(out)
     return out
+
+
+def write(cfg, out, dt_max=None, config_label=None):
+    return write_text(out, render(cfg, dt_max, config_label))

@@ -24,6 +24,7 @@ import numpy as np
 
 from vtolgen.paths import DEFAULT_CONFIG
 from vtolgen.derive import config as config_mod
+from vtolgen.export import write_text
 from vtolgen.verify.closed_loop.crazyflie_loop import ned_reference
 from vtolgen.verify.closed_loop.peers.common import R_wb, quat_from_R_wb
 from vtolgen.verify.bindings.runtime import Runtime
@@ -148,11 +149,7 @@ def main(argv=None):
     p.add_argument("--seed", type=int, default=14)
     a = p.parse_args(argv)
     text = golden_header(config_mod.load(a.config), a.cases, a.seed)
-    out = Path(a.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_suffix(".tmp")
-    tmp.write_text(text)
-    tmp.replace(out)
+    write_text(a.out, text)
 
 
 if __name__ == "__main__":

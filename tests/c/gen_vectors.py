@@ -28,7 +28,7 @@ import numpy as np
 from vtolgen.paths import DEFAULT_CONFIG, ROOT
 from vtolgen.derive import chain
 from vtolgen.derive import config as config_mod
-from vtolgen.export import lit
+from vtolgen.export import lit, write_text
 from vtolgen.commands.export import function_source
 from vtolgen.verify.bindings.runtime import STEP_OUTPUTS, clip_radii, euler_clip, hemisphere_flip
 from vtolgen.verify.bindings.random_cases import random_cases
@@ -140,11 +140,7 @@ def main(argv=None):
     a = p.parse_args(argv)
     cfg = config_mod.load(a.config)
     text = params_header(cfg) if a.what == "params" else golden_header(cfg, a.cases, a.seed)
-    out = Path(a.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_suffix(".tmp")
-    tmp.write_text(text)
-    tmp.replace(out)
+    write_text(a.out, text)
 
 
 if __name__ == "__main__":

@@ -60,15 +60,6 @@ def function_source(cfg, dt_max, function, banner, plant=False):
     return "\n".join(lines)
 
 
-def _write(out, text):
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(out.name + ".tmp")
-    tmp.write_text(text)
-    tmp.replace(out)
-    return out
-
-
 def run(args):
     if args.plant and not args.function:
         sys.stderr.write("vtolgen export: --plant needs --function NAME\n")
@@ -82,7 +73,7 @@ def run(args):
             banner = (f"/* written by `vtolgen export --function {args.function}` from "
                       f"{args.config} (sha256 {export.config_sha256(cfg.path)})"
                       " — do not edit, do not commit */\n")
-            out = _write(args.out, function_source(cfg, dt_max, args.function, banner,
+            out = export.write_text(args.out, function_source(cfg, dt_max, args.function, banner,
                                                    plant=args.plant))
         else:
             out = export.write(cfg, args.out, dt_max, config_label=args.config)
