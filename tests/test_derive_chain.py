@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 
 from vtolgen.derive import chain
-from vtolgen.derive.params import CONFIG, DERIVED
-from vtolgen.derive.so3 import S, Z_HAT, quat_mul_2
+from vtolgen.derive.so3 import Z_HAT, quat_mul_2
 from vtolgen.verify.bindings.backends import casadi_functions
+from vtolgen.verify.paper import identities
 from vtolgen.verify.paper.design_trajectory import circle_reference, omega_d_fd_vs_ad, random_attitude
 
 
@@ -87,16 +87,6 @@ def test_translational_error_dynamics_31_to_36(cfg, sym, cases):
             assert np.max(np.abs(r)) <= 1e-10
 
 
-def W_54_55(s, P):
-    """(54)-(55): W1 = k_v^2 phi(v~), W2 = -2 k_v u_t phi(v~) R^T S(q_bar)
-    - g_th1 g_q phi(v~) K_v Phi^T."""
-    ph_v = chain.phi_30(s["v_tilde"])
-    W1 = P["k_v"] ** 2 * ph_v
-    W2 = (-2 * P["k_v"] * s["u_t"] * (ph_v @ s["R"].T @ S(s["q_bar"]))
-          - P["gamma_theta1"] * P["gamma_q"] * P["K_v"] * (ph_v @ s["Phi"].T))
-    return W1, W2
-
-
 def test_h_beta_split_45_52_55(cfg, sym, cases):
     """h_beta (45) from (42)-(43) equals h_beta1 (52, reconstructed) + W1 z(v~) + W2 q~ (53)-(55)."""
     inputs, s, args, par = sym
@@ -108,7 +98,7 @@ def test_h_beta_split_45_52_55(cfg, sym, cases):
              - P["K_v"] * (ph_v @ f_v2))                                                  # (42)
     g_mud = -P["K_v"] * ph_v                                                              # (43)
     h_beta = f_mud + g_mud @ (est["theta1"] + P["k_theta"] * chain.z_29(v_tilde))                # (45)
-    W1, W2 = W_54_55(s, P)
+    W1, W2 = identities.W_54_55(s, P, Phi)
     h_beta2 = W1 @ chain.z_29(v_tilde) + W2 @ s["q_tilde"]                                       # (53)
     f = fn(sym, [h_beta - s["h_beta1"] - h_beta2, h_beta])
     worst = 0.0
@@ -119,43 +109,14 @@ def test_h_beta_split_45_52_55(cfg, sym, cases):
 
 
 def test_V1_dot_identity_57(cfg, sym, cases):
-    """d/dt V1 of (48), by AD along the design model, equals the right-hand side of (57)."""
+    """d/dt V1 of (48), by AD along the design model, equals the right-hand side of (57)
+    (verify/paper/identities.py, at the heading-free cases of the paper: Phi_psi = Phi)."""
     inputs, s, args, par = sym
-    x_flat, x = inputs["x"]
-    est_flat, est = inputs["est"]
-    ref_flat, ref = inputs["ref"]
-    P = inputs["par"][1]
-    theta_a = ca.SX.sym("ta", 3)
-    v_tilde, p_tilde, q_tilde, Phi = s["v_tilde"], s["p_tilde"], s["q_tilde"], s["Phi"]
-    theta1_tilde = theta_a - est["theta1"] - P["k_theta"] * chain.z_29(v_tilde)
-    V1 = (cfg_k1(P) * ca.sqrt(1 + ca.dot(p_tilde, p_tilde))
-          + 0.5 * ca.dot(v_tilde, P["Gamma_v"] @ v_tilde) + 2 * P["gamma_q"] * (1 - s["Q_tilde"][0])
-          + ca.dot(theta1_tilde, theta1_tilde) / (2 * P["gamma_theta1"]))                                # (48)
-    xdot, estdot, refdot = chain.design_model_rates(x, est, ref, s, theta_a)
-    V1_dot = chain.time_derivative(V1, [x_flat, est_flat, ref_flat],
-                                   [chain.STATE.flatten_sx(xdot), chain.ESTIMATES.flatten_sx(estdot),
-                                    chain.REFERENCE.flatten_sx(refdot)])
-    ph_v = chain.phi_30(v_tilde)
-    W1, W2 = W_54_55(s, P)
-    rhs = (-P["k_theta_over_gamma_theta1"] * ca.dot(theta1_tilde, ph_v @ theta1_tilde)
-           - P["k_v"] * ca.dot(v_tilde, P["Gamma_v"] @ chain.z_29(v_tilde))
-           + P["gamma_q"] * ca.dot(q_tilde, x["omega"] - s["Omega_d"])
-           - P["gamma_q"] * ca.dot(q_tilde, Phi @ (W1 @ chain.z_29(v_tilde)))
-           - P["gamma_q"] * ca.dot(q_tilde, (P["K_q"] + Phi @ W2) @ q_tilde)
-           - ca.dot(theta1_tilde, s["alpha1"]))                                              # (57)
-    f = fn(sym, [V1_dot - rhs, V1_dot], [theta_a])
-    rng = np.random.default_rng(7)
-    worst = 0.0
-    for x_v, est_v, ref_v in cases:
-        d, vd = f(x_v, est_v, ref_v, rng.normal(size=3))
-        worst = max(worst, abs(d.item()) / max(abs(vd.item()), 1.0))
+    assert all(np.all(ref[15:18] == 0) for _, _, ref in cases)
+    worst = identities.worst_relative_residual(identities.V1_dot_57(inputs, s, par), cases, 1,
+                                               seed=7)
     print("(57) identity: worst relative residual", worst)
     assert worst <= 1e-10, worst
-
-
-def cfg_k1(P):
-    """k1 = (K_p Gamma_v)_00: K_p = k1 Gamma_v^-1 (35), read back from the derived params."""
-    return (P["K_p"] @ P["Gamma_v"])[0, 0]
 
 
 def test_lemma1_thrust_and_attitude_extraction_12(cfg, sym, cases):

@@ -44,9 +44,7 @@ def sym(dcfg):
 
 def fn(sym, exprs, extra=()):
     inputs, s, par = sym
-    args = [inputs[k][0] for k in ("x", "est", "ref", "par")]
-    f = ca.Function("f", args + list(extra), exprs)
-    return lambda x, est, ref, *more: [np.asarray(v) for v in f(x, est, ref, par, *more)]
+    return identities.numeric(inputs, par, exprs, extra)
 
 
 # --- the flag off ----------------------------------------------------------------------------

@@ -41,6 +41,16 @@ def flats(inputs):
     return [inputs[k][0] for k in ("x", "est", "ref")]
 
 
+def W_54_55(s, P, Phi):
+    """(54)-(55): W1 = k_v^2 phi(v~), W2 = -2 k_v u_t phi(v~) R^T S(q_bar)
+    - g_th1 g_q phi(v~) K_v Phi^T (Phi: the paper's, or Phi_psi of the heading extension)."""
+    ph_v = chain.phi_30(s["v_tilde"])
+    W1 = P["k_v"] ** 2 * ph_v
+    W2 = (-2 * P["k_v"] * s["u_t"] * (ph_v @ s["R"].T @ S(s["q_bar"]))
+          - P["gamma_theta1"] * P["gamma_q"] * P["K_v"] * (ph_v @ Phi.T))
+    return W1, W2
+
+
 def V1_terms(inputs, s, theta_a):
     """V1 of (48), the right-hand side of (57), and its part without the Omega~ term, with
     W1 (54) and W2 (55) as printed and Phi_psi in place of Phi."""
@@ -52,9 +62,7 @@ def V1_terms(inputs, s, theta_a):
           + 2 * P["gamma_q"] * (1 - s["Q_tilde"][0])
           + ca.dot(theta1_tilde, theta1_tilde) / (2 * P["gamma_theta1"]))
     ph_v = chain.phi_30(v_tilde)
-    W1 = P["k_v"] ** 2 * ph_v                                                               # (54)
-    W2 = (-2 * P["k_v"] * s["u_t"] * (ph_v @ s["R"].T @ S(s["q_bar"]))
-          - P["gamma_theta1"] * P["gamma_q"] * P["K_v"] * (ph_v @ Phi.T))                    # (55)
+    W1, W2 = W_54_55(s, P, Phi)
     common = (-P["k_theta_over_gamma_theta1"] * ca.dot(theta1_tilde, ph_v @ theta1_tilde)
               - P["k_v"] * ca.dot(v_tilde, P["Gamma_v"] @ chain.z_29(v_tilde))
               - P["gamma_q"] * ca.dot(q_tilde, Phi @ (W1 @ chain.z_29(v_tilde)))
