@@ -296,9 +296,16 @@ class GeneratedFunction:
         return out, remap
 
     def schedule(self, nodes, outputs):
-        """An emission order that keeps few values alive: depth-first from each output in
-        turn, operands with the larger Sethi-Ullman number first (a register-pressure
-        heuristic; x86 and Thumb compilers at -O2 mostly keep the source order)."""
+        """An emission order that keeps few values alive, in two passes: a depth-first order
+        (depth_first_order) and a pass over it that emits early what frees registers
+        (free_first)."""
+        return self.free_first(nodes, outputs, self.depth_first_order(nodes, outputs))
+
+    @staticmethod
+    def depth_first_order(nodes, outputs):
+        """Depth-first from each output in turn, operands with the larger Sethi-Ullman number
+        first (a register-pressure heuristic; x86 and Thumb compilers at -O2 mostly keep the
+        source order)."""
         need = []
         for kind, _, args in nodes:
             if kind == "const":
@@ -329,8 +336,60 @@ class GeneratedFunction:
                         stack.append((a, False))
         return order
 
+    @staticmethod
+    def free_first(nodes, outputs, base):
+        """Follow the order `base`, but first emit, whenever one is ready (its operands
+        computed), a node that leaves no more values alive than before: one that is the last
+        use of at least as many computed values as it defines (a value defines one when it has
+        consumers; an output without consumers is stored at once); inputs and constants stay
+        where `base` has them (an input is read at its first use in any case). Among such nodes, the one
+        freeing the most, then the earliest in `base`. The depth-first order computes a shared
+        value at its first consumer and leaves the other consumers for later, each waiting for
+        its other operand; this pass consumes such values as soon as it can. Measured
+        (`vtolgen bench` states, the controller): 3955 -> 3880 x86 and 3194 -> 3134 Thumb
+        instructions per step at RELOAD_DISTANCE 70 (then retuned, below)."""
+        cons = [[] for _ in nodes]
+        for n, (_, _, args) in enumerate(nodes):
+            for a in dict.fromkeys(args):
+                cons[a].append(n)
+        pos = {n: i for i, n in enumerate(base)}
+        unused = [len(c) for c in cons]            # consumers not yet emitted
+        waiting = [len(dict.fromkeys(args)) for _, _, args in nodes]
+        emitted = [False] * len(nodes)
+        ready = set()   # inputs and constants come where base has them
+        order = []
+
+        def freed_minus_defined(n):
+            freed = sum(1 for a in dict.fromkeys(nodes[n][2])
+                        if nodes[a][0] == "op" and unused[a] == 1)
+            return freed - (1 if nodes[n][0] == "op" and cons[n] else 0)
+
+        def emit(n):
+            emitted[n] = True
+            order.append(n)
+            ready.discard(n)
+            for a in dict.fromkeys(nodes[n][2]):
+                unused[a] -= 1
+            for c in cons[n]:
+                waiting[c] -= 1
+                if waiting[c] == 0 and c in pos:
+                    ready.add(c)
+
+        i = 0
+        while len(order) < len(base):
+            while True:
+                best = max(((freed_minus_defined(n), -pos[n], n) for n in ready), default=None)
+                if best is None or best[0] < 0:
+                    break
+                emit(best[2])
+            while i < len(base) and emitted[base[i]]:
+                i += 1
+            if i < len(base):
+                emit(base[i])   # its operands precede it in base, hence are emitted
+        return order
+
     # an input whose last read is more than this many operations back is read again (below)
-    RELOAD_DISTANCE = 70
+    RELOAD_DISTANCE = 120
 
     def body(self):
         """The C function in the sections of SymForce's generated functions: the inputs, the
@@ -347,10 +406,11 @@ class GeneratedFunction:
         operations in between (which spills it: a store and a load, against one load);
         elsewhere a plain read, which the compiler merges with the first (x86 folds a spilled
         value into the arithmetic instruction that uses it). Measured on the controller
-        (arm-none-eabi-gcc -O2, Cortex-M4F, `vtolgen bench` states): 3362 Thumb instructions
-        per step without the second reads, 3258 / 3221 / 3203 / 3204 / 3224 / 3209 / 3204 /
-        3230 with distances 40 / 50 / 60 / 70 / 80 / 100 / 120 / 150 (the register
-        allocation moves the count by ~+-15 between neighbouring distances); x86 unchanged."""
+        (arm-none-eabi-gcc -O2, Cortex-M4F, `vtolgen bench` states, the schedule above): 3291
+        Thumb instructions per step without the second reads, 3201 / 3134 / 3130 / 3100 /
+        3099 / 3102 / 3109 / 3112 / 3147 with distances 50 / 70 / 90 / 100 / 110 / 120 / 150 /
+        200 / 300 (the register allocation moves the count by tens between neighbouring
+        distances; 120 is inside the flat stretch 100-200); x86 unchanged (3880)."""
         nodes, outputs = self.nodes, self.outputs
         order = self.schedule(nodes, outputs)
         name = {n: nodes[n][1] for n in order if nodes[n][0] == "const"}

@@ -1,7 +1,7 @@
 """The emitter's rewrites of the SX graph (derive/codegen.py): shared reciprocals (with the
 halved reciprocal of b + b), independent reciprocals paired into one division (an option no
 generated function uses), nested
-if_else_zero collapsed, inputs read again far from their last read. Each is checked by
+if_else_zero collapsed, inputs read again far from their last read; the emission order. Each is checked by
 evaluating the emitted node list in Python (IEEE double, the C semantics of each template)
 against CasADi's own evaluation of the Function, on both sides of every branch, and by the
 counts of divisions and if_else_zero nodes the rewrites promise."""
@@ -169,3 +169,34 @@ def test_inputs_are_read_again_only_far_from_their_last_read():
         elif line.startswith("  const vtolgen_real t"):
             ops += 1
     assert reloads > 0 and len(last) > 100
+
+
+def _live_values(nodes, order):
+    """Computed values alive after each emitted node (defined, a consumer still to come)."""
+    last = {}
+    for i, n in enumerate(order):
+        for a in nodes[n][2]:
+            last[a] = i
+    alive, profile = 0, []
+    for i, n in enumerate(order):
+        if nodes[n][0] == "op" and n in last:
+            alive += 1
+        alive -= sum(1 for a in dict.fromkeys(nodes[n][2]) if nodes[a][0] == "op" and last[a] == i)
+        profile.append(alive)
+    return profile
+
+
+def test_the_free_first_pass_keeps_fewer_values_alive_than_depth_first():
+    """The schedule (depth-first, then free_first) is an order of every node in which each
+    node follows its operands, and for every generated function it keeps at most as many
+    values alive at once as the depth-first order, and fewer summed over the function (the
+    pressure that turns into spills)."""
+    for fn in build_functions(1):
+        base = GeneratedFunction.depth_first_order(fn.nodes, fn.outputs)
+        order = fn.schedule(fn.nodes, fn.outputs)
+        assert sorted(order) == sorted(base) and len(set(order)) == len(order)
+        at = {n: i for i, n in enumerate(order)}
+        assert all(at[a] < at[n] for n in order for a in fn.nodes[n][2]), fn.name
+        before, after = _live_values(fn.nodes, base), _live_values(fn.nodes, order)
+        assert max(after) <= max(before), (fn.name, max(after), max(before))
+        assert sum(after) < sum(before), (fn.name, sum(after), sum(before))
