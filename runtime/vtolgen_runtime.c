@@ -522,9 +522,11 @@ vtolgen_rt_status vtolgen_rt_step(vtolgen_rt *self, const vtolgen_state *state,
   for (j = 0; j < 3; ++j) self->torque_demand[j] = out->torque[j];
   sat = apply_limits(&self->prm, out);
 
-  /* section 8 (extension): while an actuator limit acts the estimates are held */
+  /* section 8 (extension): while an actuator limit acts the estimates are held; the step is
+   * OK, so its hemisphere (section 9) is kept as on any OK step */
   if (sat != 0u) {
     self->saturation = sat;
+    self->hemisphere = h;
     return VTOLGEN_RT_OK;
   }
   /* section 4: explicit Euler, then the radial clip */

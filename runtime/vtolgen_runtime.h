@@ -228,8 +228,9 @@
  *   delta_h: a vehicle whose attitude error is near 180 deg keeps turning the way it turns
  *   until the error passes 180 deg + 2 asin(delta_h) (23 deg for the default 0.2), so no
  *   noise below that band can make it chatter; a larger delta_h tolerates more noise and
- *   allows a longer turn (up to 360 deg as delta_h -> 1). h starts at +1 (init) and is kept
- *   on an error status. The paper's law is delta_h = VTOLGEN_RT_DELTA_H_PAPER (h = +1).
+ *   allows a longer turn (up to 360 deg as delta_h -> 1). h starts at +1 (init); a step that
+ *   returns OK stores its h (a step clamped by the actuator limits of section 8 as well), a
+ *   step with an error status keeps the old one. The paper's law is delta_h = VTOLGEN_RT_DELTA_H_PAPER (h = +1).
  *
  * ------------------------------------------------------------------------------------------
  * 10. Drag extension (beyond the paper; structural; docs/drag-extension.md)

@@ -148,3 +148,31 @@ def test_singularity_check_fast_path_never_skips_a_singular_step(cfg, precision)
             rejected += 1
             assert st == "ERR_SINGULAR", st
     assert fast > 50 and rejected > 20, (fast, rejected)
+
+
+def test_a_step_clamped_by_the_limits_stores_its_hemisphere(cfg):
+    """A step that flips the hemisphere memory and is clamped by the actuator limits (header
+    section 8: OK, estimates held) stores the flipped h like any OK step: the next step with
+    the same input evaluates h Q directly, and q, -q keep giving the same outputs."""
+    import dataclasses
+    from vtolgen.verify.closed_loop import saturation as Z
+    weak = dataclasses.replace(cfg, motors=Z.quad_x(1.4))
+    x, est, ref = random_cases(weak, 1, seed=3)[0]
+    x = np.array(x, dtype=float)
+    ref = np.array(ref, dtype=float)
+    ref[3:] = 0.0                                  # hover at r, heading 0: Q_d level
+    x[:6] = np.concatenate([ref[:3], np.zeros(3)])   # at rest on the reference
+    x[10:13] = 0.0
+    half = np.radians(150.0) / 2.0                 # a 150 deg roll error, fed with the sign
+    x[6:10] = [-np.cos(half), -np.sin(half), 0.0, 0.0]   # whose q~0 is below -delta_h
+    ctl = Runtime(weak, "double", dt_max=0.05)
+    assert ctl.hemisphere == 1.0
+    st, out = ctl.step(x, ref, DT)
+    assert st == "OK" and ctl.saturation != 0, (st, ctl.saturation)
+    assert out[STEP_OUTPUTS.offsets["q_tilde"]] >= 0.0
+    assert ctl.hemisphere == -1.0
+    other = Runtime(weak, "double", dt_max=0.05)
+    xm = np.concatenate([x[:6], -x[6:10], x[10:]])
+    st2, out2 = other.step(xm, ref, DT)
+    assert st2 == "OK" and other.hemisphere == 1.0
+    np.testing.assert_array_equal(out, out2)
