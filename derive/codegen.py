@@ -41,6 +41,14 @@ _UN = {
 
 _CALLS = {ca.OP_SIN, ca.OP_COS}  # emitted as library calls on every target
 
+# conditions: 0/1-valued ops; as C `int` (conditions_as_int) their templates and those of the
+# ops that consume a condition, with {a}, {b} the operands' names or `x != 0` of real ones
+_COND_OPS = {ca.OP_LT, ca.OP_LE, ca.OP_EQ, ca.OP_NE, ca.OP_AND, ca.OP_OR, ca.OP_NOT}
+_INT = {
+    ca.OP_LT: "{a} < {b}", ca.OP_LE: "{a} <= {b}", ca.OP_EQ: "{a} == {b}", ca.OP_NE: "{a} != {b}",
+    ca.OP_AND: "{ca} && {cb}", ca.OP_OR: "{ca} || {cb}", ca.OP_NOT: "!{ca}",
+}
+
 
 
 def c_literal(value):
@@ -388,6 +396,31 @@ class GeneratedFunction:
                 emit(base[i])   # its operands precede it in base, hence are emitted
         return order
 
+    @staticmethod
+    def conditions_as_int(nodes, outputs):
+        """The condition nodes (comparisons, and, or, not: 0 or 1) that are emitted as C `int`
+        instead of reals: those that are no output and are used only as conditions (the first
+        operand of an if_else_zero, an operand of another such node). The value is the same
+        0/1; the compiler keeps it in an integer register (the FPU registers are the scarce
+        ones: every real value alive competes for them) and tests it with an integer compare
+        instead of a floating-point compare with 0.0. Measured on the controller (`vtolgen
+        bench` states): x86 3880 -> 3788, Thumb 3102 -> 3058 instructions per step, cycle bound
+        3323 -> 3280 (15 conditions of the controller; the arithmetic is the same)."""
+        users = [[] for _ in nodes]
+        for n, (_, _, args) in enumerate(nodes):
+            for k, a in enumerate(args):
+                users[a].append((n, k))
+        out = {n for _, n in outputs}
+        is_int = set()
+        for n in reversed(range(len(nodes))):   # users come after their operands
+            kind, op, _ = nodes[n]
+            if kind != "op" or op not in _COND_OPS or n in out or not users[n]:
+                continue
+            if all((nodes[u][1] == ca.OP_IF_ELSE_ZERO and k == 0) or u in is_int
+                   for u, k in users[n]):
+                is_int.add(n)
+        return is_int
+
     # an input whose last read is more than this many operations back is read again (below)
     RELOAD_DISTANCE = 120
 
@@ -419,11 +452,16 @@ class GeneratedFunction:
             pending.setdefault(n, []).append(acc)
         code, count, n_ops, read_at, n_reads, n_first = [], 0, 0, {}, 0, 0
 
+        is_int = self.conditions_as_int(nodes, outputs)
+
         def term(n, expr):
             nonlocal count
             name[n] = f"t{count}"
             count += 1
-            code.append(f"  const vtolgen_real {name[n]} = {expr};")
+            code.append(f"  const {'int' if n in is_int else 'vtolgen_real'} {name[n]} = {expr};")
+
+        def cond(a):  # the C condition "operand a is not zero"
+            return name[a] if a in is_int else f"{name[a]} != VTOLGEN_R(0.0)"
 
         for n in order:
             kind, payload, args = nodes[n]
@@ -446,8 +484,14 @@ class GeneratedFunction:
                     term(n, payload)
                     read_at[n], n_reads, n_first = n_ops, n_reads + 1, n_first + 1
             elif kind == "op":
-                tmpl = (_BIN.get(payload) or _UN[payload])[1]
-                term(n, tmpl.format(a=name[args[0]], b=name[args[-1]]))
+                a, b = args[0], args[-1]
+                if n in is_int:
+                    expr = _INT[payload].format(a=name[a], b=name[b], ca=cond(a), cb=cond(b))
+                elif payload == ca.OP_IF_ELSE_ZERO:
+                    expr = f"({cond(a)}) ? {name[b]} : VTOLGEN_R(0.0)"
+                else:
+                    expr = (_BIN.get(payload) or _UN[payload])[1].format(a=name[a], b=name[b])
+                term(n, expr)
                 n_ops += 1
             for acc in pending.pop(n, []):
                 code.append(f"  {acc} = {name[n]};")

@@ -166,7 +166,7 @@ def test_inputs_are_read_again_only_far_from_their_last_read():
             else:
                 assert acc not in last, f"{acc} read plainly twice"
             last[acc] = ops
-        elif line.startswith("  const vtolgen_real t"):
+        elif line.startswith(("  const vtolgen_real t", "  const int t")):
             ops += 1
     assert reloads > 0 and len(last) > 100
 
@@ -200,3 +200,48 @@ def test_the_free_first_pass_keeps_fewer_values_alive_than_depth_first():
         before, after = _live_values(fn.nodes, base), _live_values(fn.nodes, order)
         assert max(after) <= max(before), (fn.name, max(after), max(before))
         assert sum(after) < sum(before), (fn.name, sum(after), sum(before))
+
+
+def test_conditions_used_only_as_conditions_are_emitted_as_int(tmp_path):
+    """A comparison (and not, and, or of comparisons) used only as the condition of a select is
+    an `int` in the C; one used in arithmetic, or stored as an output, stays a real. The C,
+    built with the strict flags in both precisions, gives CasADi's numbers on both sides of
+    every condition."""
+    import ctypes
+    from vtolgen.derive.codegen import struct_decl
+    from vtolgen.paths import GENERATED
+    from vtolgen.verify.bindings import cbuild
+
+    def expr(u):
+        lt = u[0] < u[1]
+        both = ca.logic_and(lt, u[2] > 0)
+        return ca.vertcat(ca.if_else(lt, u[0] * u[2], u[1]),              # lt: int
+                          ca.if_else(ca.logic_not(both), u[2] - u[0], 2 * u[1]),   # both, not: int
+                          (u[1] <= u[2]) * u[0],                           # arithmetic: real
+                          u[0] != u[2])                                    # an output: real
+    fn = small_function(expr)
+    is_int = GeneratedFunction.conditions_as_int(fn.nodes, fn.outputs)
+    kinds = {fn.nodes[n][1] for n in is_int}
+    assert ca.OP_LT in kinds and ca.OP_NOT in kinds, kinds
+    outs = {n for _, n in fn.outputs}
+    for n, (kind, op, args) in enumerate(fn.nodes):
+        used_in_arithmetic = any(n in a[2] and a[1] != ca.OP_IF_ELSE_ZERO and a[1] not in
+                                 (ca.OP_AND, ca.OP_OR, ca.OP_NOT) for a in fn.nodes)
+        if n in outs or used_in_arithmetic:
+            assert n not in is_int, (n, fn.nodes[n])
+    text = fn.body()
+    assert text.count("  const int t") == len(is_int) > 0
+    src = tmp_path / "small.c"
+    src.write_text("\n".join(['#include "vtolgen_real.h"', struct_decl(fn.inputs[0][1]),
+                              struct_decl(fn.output[1]), text]))
+    rng = np.random.default_rng(8)
+    xs = [rng.normal(size=3) for _ in range(200)]
+    for precision, dtype, tol in (("double", np.float64, 0.0), ("float", np.float32, 1e-6)):
+        lib = ctypes.CDLL(str(cbuild.shared_library([src], precision, include=[GENERATED],
+                                                   tag="test-conditions")))
+        for x in xs:
+            xi = np.asarray(x, dtype=dtype)
+            y = np.zeros(4, dtype=dtype)
+            lib.small(xi.ctypes.data_as(ctypes.c_void_p), y.ctypes.data_as(ctypes.c_void_p))
+            want = np.asarray(fn.fn(xi.astype(np.float64))).ravel()
+            np.testing.assert_allclose(y, want, rtol=tol, atol=tol * 10)
