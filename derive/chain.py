@@ -431,11 +431,14 @@ def Omega_d_dot_65(x_flat, est_flat, ref_flat, x, est, ref, s):
     return f_Od, g_Od, dOd, theta_a
 
 
-def build_chain(n, heading=True, drag=False):
+def build_chain(n, heading=True, drag=False, eta1_correction=True):
     """The whole chain on fresh symbols. Returns (inputs, signals, outputs dict).
     heading=False: the paper's chain as printed (the heading extension off; the reference's
     psi fields are inputs nothing reads). drag=True: the drag extension (structural: the
     derived struct gains D and gamma_q D^T, params.derived_layout(True)).
+    eta1_correction=False: eta1 (25) of theta1_hat with the plain difference ||theta1_hat||^2 -
+    delta_1^2 (the correction is 0): what the double build of the generated C computes
+    (VTOLGEN_FLOAT_ONLY); signals["eta1_corr_value"] is the correction's value.
 
     Two equivalent evaluations of what (65) feeds into (68)-(69) are built:
       - explicit: f_Od and g_Od formed, then f_Od + g_Od theta2_hat and g_Od^T I_b Omega~
@@ -476,9 +479,12 @@ def build_chain(n, heading=True, drag=False):
     }
     # the value of eta1's correction symbol (virtual_controls), now that (65) is taken
     corr = eta1_correction_25(est["theta1"], (P["delta1_sq"], P["delta1_sq_lo"]), P["k_alpha1"] > 0)
+    if not eta1_correction:   # the plain difference (what the double build computes)
+        corr = ca.SX(0)
     sub = lambda e: ca.substitute(e, s["eta1_corr"], corr) if isinstance(e, ca.SX) else e
     out = {k: sub(v) for k, v in out.items()}
     s = {k: sub(v) for k, v in s.items() if k != "eta1_corr"}
+    s["eta1_corr_value"] = corr   # its value (the float build of the C computes it, the double adds 0)
     inputs = {"x": (x_flat, x), "est": (est_flat, est), "ref": (ref_flat, ref),
               "par": (par_flat, P)}
     return inputs, s, out

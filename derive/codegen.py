@@ -81,20 +81,30 @@ class GeneratedFunction:
     """Spec of one generated C function: name, doc, input layouts (struct pointers), one
     output layout, and the SX expressions (flat, row-major) per input/output."""
 
-    def __init__(self, name, doc, inputs, output, expr, paired=False):
+    def __init__(self, name, doc, inputs, output, expr, paired=False, float_only=None):
         # inputs: list of (argname, Layout, flat SX symbol); output: (argname, Layout)
         # paired: pair independent reciprocals (pair_reciprocals); only where the divisors are
         # bounded, never on config values of any magnitude (the derivation: a b under- or
         # overflows where a and b are each representable). No generated function uses it
         # now (measured on the step: see pair_reciprocals).
+        # float_only: a scalar subexpression of expr that the float build computes and the
+        # double build replaces by 0 (VTOLGEN_FLOAT_ONLY, vtolgen_real.h): a correction term
+        # that only float arithmetic needs (derive/chain.py: eta1's cancellation-free
+        # correction); self.fn, the CasADi Function every check evaluates, has it
         self.name, self.doc, self.inputs, self.output = name, doc, inputs, output
         self.paired = paired
+        self.float_only = None if float_only is None else ca.SX(float_only)
         out_name, out_layout = output
         expr = ca.densify(ca.SX(expr))
         if expr.shape != (out_layout.size, 1):
             raise ValueError(f"{name}: output size {expr.shape} != {out_layout.size}")
         self.fn = ca.Function(name, [sym for _, _, sym in inputs], [expr],
                               [a for a, _, _ in inputs], [out_name], {"cse": True})
+        # the algorithm the C is emitted from: the same graph, the float-only term as a
+        # second output to find its node
+        extra = [] if self.float_only is None else [self.float_only]
+        self._emit_fn = ca.Function(name, [sym for _, _, sym in inputs], [expr, *extra],
+                                    {"cse": True})
         self.nodes, self.outputs = self.ssa()
         self.ops = self._count_ops()
 
@@ -118,14 +128,17 @@ class GeneratedFunction:
         """The SX algorithm as SSA nodes: (kind, payload, args) with kind in
         'in' (payload: C accessor), 'const' (payload: literal), 'op' (payload: op code),
         and the outputs as (C accessor, node index)."""
-        f = self.fn
+        f = self._emit_fn
         in_layouts = [(a, lay) for a, lay, _ in self.inputs]
         out_name, out_layout = self.output
-        nodes, outputs, slot = [], [], {}
+        nodes, outputs, slot, marked = [], [], {}, None
         for k in range(f.n_instructions()):
             op = f.instruction_id(k)
             i_in, i_out = f.instruction_input(k), f.instruction_output(k)
             if op == ca.OP_OUTPUT:
+                if i_out[0] == 1:   # the float-only term: marked, not stored
+                    marked = slot[i_in[0]]
+                    continue
                 outputs.append((field_accessor(out_layout, out_name, i_out[1]), slot[i_in[0]]))
                 continue
             if op == ca.OP_INPUT:
@@ -146,10 +159,13 @@ class GeneratedFunction:
             nodes.append(node)
         nodes, remap = self.share_reciprocals(nodes)
         outputs = [(acc, remap[n]) for acc, n in outputs]
+        marked = None if marked is None else remap[marked]
         if self.paired:
             nodes, remap = self.pair_reciprocals(nodes)
             outputs = [(acc, remap[n]) for acc, n in outputs]
+            marked = None if marked is None else remap[marked]
         nodes, remap = self.collapse_nested_selects(nodes, [n for _, n in outputs])
+        self.float_only_node = None if marked is None else remap[marked]
         return nodes, [(acc, remap[n]) for acc, n in outputs]
 
     @staticmethod
@@ -463,6 +479,9 @@ class GeneratedFunction:
         def cond(a):  # the C condition "operand a is not zero"
             return name[a] if a in is_int else f"{name[a]} != VTOLGEN_R(0.0)"
 
+        def use(a):   # an operand; the float-only term through VTOLGEN_FLOAT_ONLY
+            return f"VTOLGEN_FLOAT_ONLY({name[a]})" if a == self.float_only_node else name[a]
+
         for n in order:
             kind, payload, args = nodes[n]
             if kind == "in" and n not in pending:
@@ -488,9 +507,9 @@ class GeneratedFunction:
                 if n in is_int:
                     expr = _INT[payload].format(a=name[a], b=name[b], ca=cond(a), cb=cond(b))
                 elif payload == ca.OP_IF_ELSE_ZERO:
-                    expr = f"({cond(a)}) ? {name[b]} : VTOLGEN_R(0.0)"
+                    expr = f"({cond(a)}) ? {use(b)} : VTOLGEN_R(0.0)"
                 else:
-                    expr = (_BIN.get(payload) or _UN[payload])[1].format(a=name[a], b=name[b])
+                    expr = (_BIN.get(payload) or _UN[payload])[1].format(a=use(a), b=use(b))
                 term(n, expr)
                 n_ops += 1
             for acc in pending.pop(n, []):

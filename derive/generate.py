@@ -52,17 +52,18 @@ def build_functions(n, heading=True, drag=False):
         "Derived constants from the user's config (K_p = k1 Gamma_v^-1, k_alpha (24), ...).",
         [("cfg", CFG, cfg_flat)], ("par", DER),
         DER.flatten_sx(derived_constants_build(cfg, n, drag)), paired=False)
-    inputs, _, out = chain.build_chain(n, heading, drag)
+    inputs, s, out = chain.build_chain(n, heading, drag)
     ins = [("x", chain.STATE, inputs["x"][0]), ("est", chain.ESTIMATES, inputs["est"][0]),
            ("ref", chain.REFERENCE, inputs["ref"][0]), ("par", DER, inputs["par"][0])]
     ctrl_fn = GeneratedFunction(
         "vtolgen_controller",
         "One controller step, the chain (7)-(70): thrust, torque, estimate rates, Q_d, Omega_d.",
-        ins, ("out", chain.STEP_OUTPUTS), chain.STEP_OUTPUTS.flatten_sx(out))
+        ins, ("out", chain.STEP_OUTPUTS), chain.STEP_OUTPUTS.flatten_sx(out),
+        float_only=s["eta1_corr_value"])
     sig_fn = GeneratedFunction(
         "vtolgen_controller_signals",
         "The split (65) Omega_d' = f_Omega_d + g_Omega_d theta_a, for logging (not needed by a step).",
-        ins, ("sig", chain.SIGNALS), chain.SIGNALS.flatten_sx(out))
+        ins, ("sig", chain.SIGNALS), chain.SIGNALS.flatten_sx(out), float_only=s["eta1_corr_value"])
     return [derived_fn, ctrl_fn, sig_fn]
 
 
@@ -122,6 +123,17 @@ typedef double vtolgen_real;
 #define VTOLGEN_SIN sin
 #define VTOLGEN_COS cos
 #define VTOLGEN_COPYSIGN copysign
+#endif
+/* VTOLGEN_FLOAT_ONLY(term): a correction term only float arithmetic needs (derive/codegen.py
+ * float_only): eta1 (25) of theta1_hat without cancellation, ||theta1_hat||^2 - delta_1^2 to a
+ * few ulp in the projection shell, where the plain float difference loses a factor ~delta_1 /
+ * (2 eps_1). In double that factor costs nothing visible (~1e-14), so the double build adds 0
+ * instead and the compiler drops the term's ~50 operations (dead code: plain arithmetic on
+ * locals). The term is still named, so no variable is unused. */
+#ifdef VTOLGEN_FLOAT
+#define VTOLGEN_FLOAT_ONLY(term) (term)
+#else
+#define VTOLGEN_FLOAT_ONLY(term) ((void)(term), VTOLGEN_R(0.0))
 #endif
 #endif /* VTOLGEN_REAL_H */
 """

@@ -391,7 +391,7 @@ void vtolgen_controller(const vtolgen_state *VTOLGEN_RESTRICT x, const vtolgen_e
   const vtolgen_real t365 = t363 - t364;
   const vtolgen_real t366 = par->delta1_sq;
   const vtolgen_real t367 = t347 - t366;
-  const vtolgen_real t368 = t367 + t365;
+  const vtolgen_real t368 = t367 + VTOLGEN_FLOAT_ONLY(t365);
   const vtolgen_real t369 = t368 * t368;
   const vtolgen_real t370 = t348 * t369;
   const vtolgen_real t371 = t370 * t304;

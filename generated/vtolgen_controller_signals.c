@@ -380,7 +380,7 @@ void vtolgen_controller_signals(const vtolgen_state *VTOLGEN_RESTRICT x, const v
   const vtolgen_real t365 = t363 - t364;
   const vtolgen_real t366 = par->delta1_sq;
   const vtolgen_real t367 = t347 - t366;
-  const vtolgen_real t368 = t367 + t365;
+  const vtolgen_real t368 = t367 + VTOLGEN_FLOAT_ONLY(t365);
   const vtolgen_real t369 = t368 * t368;
   const vtolgen_real t370 = t348 * t369;
   const vtolgen_real t371 = t370 * t304;

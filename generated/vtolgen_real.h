@@ -54,4 +54,15 @@ typedef double vtolgen_real;
 #define VTOLGEN_COS cos
 #define VTOLGEN_COPYSIGN copysign
 #endif
+/* VTOLGEN_FLOAT_ONLY(term): a correction term only float arithmetic needs (derive/codegen.py
+ * float_only): eta1 (25) of theta1_hat without cancellation, ||theta1_hat||^2 - delta_1^2 to a
+ * few ulp in the projection shell, where the plain float difference loses a factor ~delta_1 /
+ * (2 eps_1). In double that factor costs nothing visible (~1e-14), so the double build adds 0
+ * instead and the compiler drops the term's ~50 operations (dead code: plain arithmetic on
+ * locals). The term is still named, so no variable is unused. */
+#ifdef VTOLGEN_FLOAT
+#define VTOLGEN_FLOAT_ONLY(term) (term)
+#else
+#define VTOLGEN_FLOAT_ONLY(term) ((void)(term), VTOLGEN_R(0.0))
+#endif
 #endif /* VTOLGEN_REAL_H */

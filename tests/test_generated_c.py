@@ -43,3 +43,29 @@ def test_c_with_heading_equals_casadi_and_float_holds(cfg, c_double, c_float, ca
     worst = _worst(c_float, c_double, hcases)
     print("with heading, float vs double:", worst)
     assert max(worst.values()) <= 1e-5, worst
+
+
+def test_double_build_drops_the_float_only_correction(cfg, c_double, casadi_backend, cases):
+    """The double build adds 0 for eta1's cancellation-free correction (VTOLGEN_FLOAT_ONLY,
+    vtolgen_real.h): its step equals the chain with the plain difference (build_chain(n,
+    eta1_correction=False)) to rounding, while the chain with the correction differs from it
+    at projection-shell states (by far less than the 1e-12 the double build is held to)."""
+    import casadi as ca
+
+    def step_fn(correction):
+        inputs, _, out = chain.build_chain(cfg.n, eta1_correction=correction)
+        return ca.Function("step", [inputs[k][0] for k in ("x", "est", "ref", "par")],
+                           [chain.STEP_OUTPUTS.flatten_sx(out)])
+    plain, corrected = step_fn(False), step_fn(True)
+    worst_plain, differs = 0.0, 0
+    for x, est, ref in cases:
+        want = np.asarray(plain(x, est, ref, casadi_backend.par)).ravel()
+        got = c_double.step(x, est, ref)
+        err = fieldwise_rel_err(got, want)
+        worst_plain = max(worst_plain, max(err.values()))
+        with_corr = np.asarray(corrected(x, est, ref, casadi_backend.par)).ravel()
+        differs += bool(np.any(with_corr != want))
+    print(f"double build vs the plain-eta1 chain: {worst_plain:.1e}; {differs} of {len(cases)} "
+          "states where the correction changes the chain")
+    assert worst_plain <= 1e-14, worst_plain
+    assert differs >= 10, differs
