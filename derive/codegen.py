@@ -50,7 +50,6 @@ _INT = {
 }
 
 
-
 def c_literal(value):
     """A real literal valid for both builds: VTOLGEN_R(x) pastes an f suffix in float."""
     value = float(value)
@@ -100,11 +99,10 @@ class GeneratedFunction:
             raise ValueError(f"{name}: output size {expr.shape} != {out_layout.size}")
         self.fn = ca.Function(name, [sym for _, _, sym in inputs], [expr],
                               [a for a, _, _ in inputs], [out_name], {"cse": True})
-        # the algorithm the C is emitted from: the same graph, the float-only term as a
+        # the algorithm the C is emitted from: the same graph, with the float-only term as a
         # second output to find its node
-        extra = [] if self.float_only is None else [self.float_only]
-        self._emit_fn = ca.Function(name, [sym for _, _, sym in inputs], [expr, *extra],
-                                    {"cse": True})
+        self._emit_fn = self.fn if self.float_only is None else ca.Function(
+            name, [sym for _, _, sym in inputs], [expr, self.float_only], {"cse": True})
         self.nodes, self.outputs = self.ssa()
         self.ops = self._count_ops()
 
@@ -323,7 +321,7 @@ class GeneratedFunction:
         """An emission order that keeps few values alive, in two passes: a depth-first order
         (depth_first_order) and a pass over it that emits early what frees registers
         (free_first)."""
-        return self.free_first(nodes, outputs, self.depth_first_order(nodes, outputs))
+        return self.free_first(nodes, self.depth_first_order(nodes, outputs))
 
     @staticmethod
     def depth_first_order(nodes, outputs):
@@ -361,13 +359,13 @@ class GeneratedFunction:
         return order
 
     @staticmethod
-    def free_first(nodes, outputs, base):
+    def free_first(nodes, base):
         """Follow the order `base`, but first emit, whenever one is ready (its operands
         computed), a node that leaves no more values alive than before: one that is the last
         use of at least as many computed values as it defines (a value defines one when it has
         consumers; an output without consumers is stored at once); inputs and constants stay
-        where `base` has them (an input is read at its first use in any case). Among such nodes, the one
-        freeing the most, then the earliest in `base`. The depth-first order computes a shared
+        where `base` has them (an input is read at its first use in any case). Among such
+        nodes, the one freeing the most, then the earliest in `base`. The depth-first order computes a shared
         value at its first consumer and leaves the other consumers for later, each waiting for
         its other operand; this pass consumes such values as soon as it can. Measured
         (`vtolgen bench` states, the controller): 3955 -> 3880 x86 and 3194 -> 3134 Thumb

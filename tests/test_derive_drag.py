@@ -140,7 +140,7 @@ def test_V1_dot_57_along_the_drag_model(sym, drag_cases):
     assert worst <= 1e-10, worst
 
 
-def test_V1_dot_57_breaks_without_the_drag_terms(sym, drag_cases):
+def test_V1_dot_57_breaks_without_the_drag_terms(dcfg, sym, drag_cases):
     """The identity above is not vacuous: with mu_d's D v kept but tau2's and h_beta1's drag
     terms left out (the paper's (50), (52) as printed), V1' along the drag model differs from
     (57) by O(1)."""
@@ -149,8 +149,7 @@ def test_V1_dot_57_breaks_without_the_drag_terms(sym, drag_cases):
     # rebuild the tail of the chain without the two drag terms, same mu_d (with D v)
     s2 = dict(s)
     s2["tau2"] = chain.tau2_50(s["v_tilde"], s["f_v1"], s["PhiT_q"], P)
-    s2["theta1_dot"], s2["alpha1"] = chain.theta1_dot_51(est["theta1"], s2["tau2"], P,
-                                                          generate_n(par))
+    s2["theta1_dot"], s2["alpha1"] = chain.theta1_dot_51(est["theta1"], s2["tau2"], P, dcfg.n)
     h = chain.h_beta1_52(ref, s["p_tilde"], s["v_tilde"], s2["alpha1"], P)
     Phi_h = chain.beta_heading(s["gamma_Phi"] * (s["Psi"] @ h),
                                chain.R_z_heading(*chain.Q_z_heading(ref["psi"])), ref["psi_d1"])
@@ -165,12 +164,6 @@ def test_V1_dot_57_breaks_without_the_drag_terms(sym, drag_cases):
         abs(f(x_, e_, r_, np.zeros(3))[1].item()), 1.0) for x_, e_, r_ in drag_cases[:100])
     print("(57) without the drag terms of (50), (52): worst relative residual", worst)
     assert worst > 1e-2, worst
-
-
-def generate_n(par):
-    from vtolgen.paths import DEFAULT_CONFIG
-    from vtolgen.derive import config as config_mod
-    return config_mod.load(DEFAULT_CONFIG).n
 
 
 def test_V2_dot_exact_along_the_drag_model(sym, drag_cases):

@@ -51,19 +51,16 @@ def test_double_build_drops_the_float_only_correction(cfg, c_double, casadi_back
     eta1_correction=False)) to rounding, while the chain with the correction differs from it
     at projection-shell states (by far less than the 1e-12 the double build is held to)."""
     import casadi as ca
-
-    def step_fn(correction):
-        inputs, _, out = chain.build_chain(cfg.n, eta1_correction=correction)
-        return ca.Function("step", [inputs[k][0] for k in ("x", "est", "ref", "par")],
-                           [chain.STEP_OUTPUTS.flatten_sx(out)])
-    plain, corrected = step_fn(False), step_fn(True)
+    inputs, _, out = chain.build_chain(cfg.n, eta1_correction=False)
+    plain = ca.Function("plain", [inputs[k][0] for k in ("x", "est", "ref", "par")],
+                        [chain.STEP_OUTPUTS.flatten_sx(out)])
     worst_plain, differs = 0.0, 0
     for x, est, ref in cases:
         want = np.asarray(plain(x, est, ref, casadi_backend.par)).ravel()
         got = c_double.step(x, est, ref)
         err = fieldwise_rel_err(got, want)
         worst_plain = max(worst_plain, max(err.values()))
-        with_corr = np.asarray(corrected(x, est, ref, casadi_backend.par)).ravel()
+        with_corr = chain.STEP_OUTPUTS.pack(chain.OUTPUTS.unpack(casadi_backend.evaluate(x, est, ref)))
         differs += bool(np.any(with_corr != want))
     print(f"double build vs the plain-eta1 chain: {worst_plain:.1e}; {differs} of {len(cases)} "
           "states where the correction changes the chain")
