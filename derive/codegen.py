@@ -362,14 +362,15 @@ class GeneratedFunction:
     def free_first(nodes, base):
         """Follow the order `base`, but first emit, whenever one is ready (its operands
         computed), a node that leaves no more values alive than before: one that is the last
-        use of at least as many computed values as it defines (a value defines one when it has
-        consumers; an output without consumers is stored at once); inputs and constants stay
-        where `base` has them (an input is read at its first use in any case). Among such
-        nodes, the one freeing the most, then the earliest in `base`. The depth-first order computes a shared
-        value at its first consumer and leaves the other consumers for later, each waiting for
-        its other operand; this pass consumes such values as soon as it can. Measured
-        (`vtolgen bench` states, the controller): 3955 -> 3880 x86 and 3194 -> 3134 Thumb
-        instructions per step at RELOAD_DISTANCE 70 (then retuned, below)."""
+        use of at least as many computed values as it defines (a value defines one when it
+        has consumers; an output without consumers is stored at once); inputs and constants
+        stay where `base` has them (an input is read at its first use in any case). Among
+        such nodes, the one freeing the most, then the earliest in `base`. The depth-first
+        order computes a shared value at its first consumer and leaves the other consumers
+        for later, each waiting for its other operand; this pass consumes such values as
+        soon as it can. Measured (`vtolgen bench` states, the controller): 3955 -> 3880 x86
+        and 3194 -> 3134 Thumb instructions per step at RELOAD_DISTANCE 70 (then retuned,
+        below)."""
         cons = [[] for _ in nodes]
         for n, (_, _, args) in enumerate(nodes):
             for a in dict.fromkeys(args):
