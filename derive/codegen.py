@@ -80,18 +80,21 @@ class GeneratedFunction:
     """Spec of one generated C function: name, doc, input layouts (struct pointers), one
     output layout, and the SX expressions (flat, row-major) per input/output."""
 
-    def __init__(self, name, doc, inputs, output, expr, paired=False, float_only=None):
+    def __init__(self, name, doc, inputs, output, expr, paired=False, float_only=None,
+                 factored=True):
         # inputs: list of (argname, Layout, flat SX symbol); output: (argname, Layout)
         # paired: pair independent reciprocals (pair_reciprocals); only where the divisors are
         # bounded, never on config values of any magnitude (the derivation: a b under- or
         # overflows where a and b are each representable). No generated function uses it
         # now (measured on the step: see pair_reciprocals).
+        # factored: group shared factors of sums (factor_sums); not for the derivation, whose
+        # compensated delta_1^2 pair (derive/params.py) must keep its order of operations
         # float_only: a scalar subexpression of expr that the float build computes and the
         # double build replaces by 0 (VTOLGEN_FLOAT_ONLY, vtolgen_real.h): a correction term
         # that only float arithmetic needs (derive/chain.py: eta1's cancellation-free
         # correction); self.fn, the CasADi Function every check evaluates, has it
         self.name, self.doc, self.inputs, self.output = name, doc, inputs, output
-        self.paired = paired
+        self.paired, self.factored = paired, factored
         self.float_only = None if float_only is None else ca.SX(float_only)
         out_name, out_layout = output
         expr = ca.densify(ca.SX(expr))
@@ -158,6 +161,11 @@ class GeneratedFunction:
         nodes, remap = self.share_reciprocals(nodes)
         outputs = [(acc, remap[n]) for acc, n in outputs]
         marked = None if marked is None else remap[marked]
+        if self.factored:
+            nodes, remap = self.factor_sums(nodes, [n for _, n in outputs],
+                                            () if marked is None else (marked,))
+            outputs = [(acc, remap[n]) for acc, n in outputs]
+            marked = None if marked is None else remap[marked]
         if self.paired:
             nodes, remap = self.pair_reciprocals(nodes)
             outputs = [(acc, remap[n]) for acc, n in outputs]
@@ -316,6 +324,150 @@ class GeneratedFunction:
             if n in twice:
                 twice_new[remap[n]] = remap[twice[n]]
         return out, remap
+
+    @staticmethod
+    def factor_sums(nodes, roots, keep=()):
+        """x a + x b - x c -> x (a + b - c): in each sum (a tree of additions, subtractions
+        and negations whose inner nodes have no other use), the terms that are products
+        (trees of multiplications with no other use) sharing a factor x are grouped, greedily:
+        the factor shared by the most terms first (ties: the earliest node), then again inside
+        each group and among the terms left. A group of g terms costs g - 1 multiplications
+        fewer; the additions are the same number. AD's chain rule writes many such sums (a
+        partial derivative times each of several rates, each partial a product). The result
+        is the same in exact arithmetic, rounded differently: it is checked like the rest of
+        the generated C (against CasADi, in both precisions). Sums with no group are left as
+        they are, and so are the sums inside `keep` and what they depend on (a compensated
+        form: its additions are ordered to make the rounding errors exact). `roots`: the nodes
+        used from outside (outputs). Returns the new nodes (topological; the nodes no longer
+        used are left for the caller's liveness pass) and the map old index -> new index.
+        Measured on the controller (`vtolgen bench` states): 1061 -> 1009 multiplications,
+        x86 3725 -> 3612 and Thumb 3058 -> 2928 instructions per step, cycle bound 3280 ->
+        3150; the worst float error per preset is the same or lower on seven presets of
+        eight, and 2.6e-6 -> 6.3e-6 on configs/theorem.toml at one state (its median and
+        99th percentile move by 1 % and 3 %). Also tried: moving the sign of
+        if_else_zero(c, -x) and (-x) + (-x) into the sum (8 negations fewer, but x86 +28,
+        Thumb +8, cycles +8: not done)."""
+        uses = [0] * len(nodes)
+        for _, _, args in nodes:
+            for a in args:
+                uses[a] += 1
+        for r in roots:
+            uses[r] += 1
+        for k in keep:
+            uses[k] += 1
+        frozen = set()
+        todo = list(keep)
+        while todo:
+            n = todo.pop()
+            if n not in frozen:
+                frozen.add(n)
+                todo += nodes[n][2]
+
+        def op(n):
+            kind, code, _ = nodes[n]
+            return code if kind == "op" else None
+
+        SUM = (ca.OP_ADD, ca.OP_SUB)
+
+        def terms(n, sign, out, top=False):   # signed terms of the sum tree at n
+            o = op(n)
+            if (top or uses[n] == 1) and o in SUM:
+                a, b = nodes[n][2]
+                terms(a, sign, out)
+                terms(b, sign if o == ca.OP_ADD else -sign, out)
+            elif uses[n] == 1 and o == ca.OP_NEG:
+                terms(nodes[n][2][0], -sign, out)
+            else:
+                out.append((sign, n))
+
+        def factors(n, out, top=False):        # factors of the product tree at n
+            if (top or uses[n] == 1) and op(n) == ca.OP_MUL:
+                for a in nodes[n][2]:
+                    factors(a, out)
+            else:
+                out.append(n)
+
+        def shared(items):
+            """The factor shared by the most product terms (at least two; ties: the
+            earliest node), or None."""
+            count = {}
+            for _, fs, _ in items:
+                if len(fs) >= 2:
+                    for x in dict.fromkeys(fs):
+                        count[x] = count.get(x, 0) + 1
+            best = max(((c, -x) for x, c in count.items() if c >= 2), default=None)
+            return None if best is None else -best[1]
+
+        def grouped(items):
+            """items: (sign, factors, node or None) -> the same sum as a list of items and
+            groups ("group", x, items of the sum x multiplies), in the order of the terms
+            (a group where its first member was)."""
+            left = list(items)
+            while True:
+                x = shared([it for it in left if it[0] != "group"])
+                if x is None:
+                    return left
+                at = [k for k, it in enumerate(left)
+                      if it[0] != "group" and len(it[1]) >= 2 and x in it[1]]
+                sub = []
+                for k in at:
+                    s, fs, _ = left[k]
+                    rest = list(fs)
+                    rest.remove(x)
+                    sub.append((s, tuple(rest), None))
+                group = ("group", x, sub)
+                left = [group if k == at[0] else it for k, it in enumerate(left)
+                        if k == at[0] or k not in at]
+
+        new, remap = [], {}
+
+        def emit(node):
+            new.append(node)
+            return len(new) - 1
+
+        def product(fs):
+            acc = remap[fs[0]]
+            for f in fs[1:]:
+                acc = emit(("op", ca.OP_MUL, (acc, remap[f])))
+            return acc
+
+        def build(items):
+            """(sign, node) of the sum of items, grouped."""
+            vals = []
+            for it in grouped(items):
+                if it[0] == "group":
+                    s, inner = build(it[2])
+                    vals.append((s, emit(("op", ca.OP_MUL, (remap[it[1]], inner)))))
+                else:
+                    s, fs, node = it
+                    vals.append((s, remap[node] if node is not None else product(fs)))
+            pos = [k for k, (s, _) in enumerate(vals) if s > 0]
+            sign = 1 if pos else -1
+            start = pos[0] if pos else 0
+            acc = vals[start][1]
+            for k, (s, v) in enumerate(vals):
+                if k != start:
+                    acc = emit(("op", ca.OP_ADD if s * sign > 0 else ca.OP_SUB, (acc, v)))
+            return sign, acc
+
+        for n, (kind, code, args) in enumerate(nodes):
+            items = None
+            if code in SUM and kind == "op" and n not in frozen:
+                ts = []
+                terms(n, 1, ts, top=True)
+                items = []
+                for s, t in ts:
+                    fs = []
+                    factors(t, fs)
+                    items.append((s, tuple(fs), t))
+                if shared(items) is None:
+                    items = None
+            if items is None:
+                remap[n] = emit((kind, code, tuple(remap[a] for a in args)))
+                continue
+            sign, v = build(items)
+            remap[n] = v if sign > 0 else emit(("op", ca.OP_NEG, (v,)))
+        return new, remap
 
     def schedule(self, nodes, outputs):
         """An emission order that keeps few values alive, in two passes: a depth-first order

@@ -51,7 +51,7 @@ def build_functions(n, heading=True, drag=False):
         "vtolgen_derive",
         "Derived constants from the user's config (K_p = k1 Gamma_v^-1, k_alpha (24), ...).",
         [("cfg", CFG, cfg_flat)], ("par", DER),
-        DER.flatten_sx(derived_constants_build(cfg, n, drag)), paired=False)
+        DER.flatten_sx(derived_constants_build(cfg, n, drag)), paired=False, factored=False)
     inputs, s, out = chain.build_chain(n, heading, drag)
     ins = [("x", chain.STATE, inputs["x"][0]), ("est", chain.ESTIMATES, inputs["est"][0]),
            ("ref", chain.REFERENCE, inputs["ref"][0]), ("par", DER, inputs["par"][0])]

@@ -128,11 +128,11 @@ typedef char vtolgen_signals_is_packed[(sizeof(vtolgen_signals) == VTOLGEN_SIGNA
 void vtolgen_derive(const vtolgen_config *VTOLGEN_RESTRICT cfg, vtolgen_derived *VTOLGEN_RESTRICT par);
 
 /* One controller step, the chain (7)-(70): thrust, torque, estimate rates, Q_d, Omega_d.
- * ops: add 864, cmp 62, div 11, libm 2, mul 1061, sqrt 7, total 2007 */
+ * ops: add 864, cmp 62, div 11, libm 2, mul 1009, sqrt 7, total 1955 */
 void vtolgen_controller(const vtolgen_state *VTOLGEN_RESTRICT x, const vtolgen_estimates *VTOLGEN_RESTRICT est, const vtolgen_reference *VTOLGEN_RESTRICT ref, const vtolgen_derived *VTOLGEN_RESTRICT par, vtolgen_outputs *VTOLGEN_RESTRICT out);
 
 /* The split (65) Omega_d' = f_Omega_d + g_Omega_d theta_a, for logging (not needed by a step).
- * ops: add 1019, cmp 56, div 9, libm 2, mul 1283, sqrt 5, total 2374 */
+ * ops: add 1019, cmp 56, div 9, libm 2, mul 1271, sqrt 5, total 2362 */
 void vtolgen_controller_signals(const vtolgen_state *VTOLGEN_RESTRICT x, const vtolgen_estimates *VTOLGEN_RESTRICT est, const vtolgen_reference *VTOLGEN_RESTRICT ref, const vtolgen_derived *VTOLGEN_RESTRICT par, vtolgen_signals *VTOLGEN_RESTRICT sig);
 
 #endif /* VTOLGEN_GENERATED_H */

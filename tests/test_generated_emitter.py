@@ -1,6 +1,6 @@
 """The emitter's rewrites of the SX graph (derive/codegen.py): shared reciprocals (with the
-halved reciprocal of b + b), independent reciprocals paired into one division (an option no
-generated function uses), nested
+halved reciprocal of b + b), shared factors of sums multiplied once, independent reciprocals
+paired into one division (an option no generated function uses), nested
 if_else_zero collapsed, inputs read again far from their last read; the emission order. Each is checked by
 evaluating the emitted node list in Python (IEEE double, the C semantics of each template)
 against CasADi's own evaluation of the Function, on both sides of every branch, and by the
@@ -45,12 +45,14 @@ def run_nodes(fn, flat_inputs):
     return np.array([val[n] for _, n in fn.outputs])
 
 
-def small_function(expr_of, paired=False):
+def small_function(expr_of, paired=False, factored=True, float_only_of=None):
     u = ca.SX.sym("u", 3)
     lay_in = Layout("small_in", [Field("u", (3,), "")], "")
     out = ca.densify(ca.SX(expr_of(u)))
     lay_out = Layout("small_out", [Field("y", (out.shape[0],), "")], "")
-    return GeneratedFunction("small", "", [("in", lay_in, u)], ("out", lay_out), out, paired=paired)
+    return GeneratedFunction("small", "", [("in", lay_in, u)], ("out", lay_out), out, paired=paired,
+                             factored=factored,
+                             float_only=None if float_only_of is None else float_only_of(u))
 
 
 def ops_of(fn, *ops):
@@ -117,6 +119,43 @@ def test_nested_if_else_zero_of_one_condition_collapses():
         want = np.asarray(fn.fn(x)).ravel()
         got = run_nodes(fn, [x])
         np.testing.assert_array_equal(got, want)   # the rewrite is exact
+
+
+def _factor_cases(u):
+    p = u[1] * (u[0] + u[2])
+    return ca.vertcat(u[0] * u[1] + u[0] * u[2] - u[0] * (u[1] * u[2]),  # u0 (u1 + u2 - u1 u2)
+                      p + p * u[2],      # p is used again (y2): no product term to share
+                      p,
+                      -(u[2] * (u[0] + u[1])) - u[2] * (u[0] - u[1]))   # -(u2 (u0 + u1 + u0 - u1))
+
+
+def test_shared_factors_of_a_sum_are_multiplied_once():
+    """factor_sums: x a + x b - x c -> x (a + b - c), also when every term is subtracted; a
+    product that is used elsewhere is left whole. Three multiplications fewer here, no more
+    additions, and the same numbers as CasADi to rounding."""
+    fac, plain = small_function(_factor_cases), small_function(_factor_cases, factored=False)
+    adds = (ca.OP_ADD, ca.OP_SUB, ca.OP_NEG)
+    assert ops_of(fac, ca.OP_MUL) == ops_of(plain, ca.OP_MUL) - 3
+    assert ops_of(fac, *adds) <= ops_of(plain, *adds)
+    rng = np.random.default_rng(11)
+    for _ in range(200):
+        x = rng.normal(size=3) * 10.0 ** rng.uniform(-3, 3)
+        want = np.asarray(fac.fn(x)).ravel()
+        np.testing.assert_allclose(run_nodes(fac, [x]), want, rtol=1e-13, atol=1e-300)
+        assert np.array_equal(run_nodes(plain, [x]), want)   # unfactored: CasADi's own order
+
+
+def test_a_kept_subexpression_is_not_factored():
+    """The sums a float-only term depends on keep their order of operations (a compensated
+    form's rounding errors are exact only in that order); the sums around it are factored."""
+    term = lambda u: u[0] * u[1] + u[0] * u[2]
+    expr = lambda u: ca.vertcat(term(u) + u[2] * u[1], u[2] * u[0] + u[2] * u[1])
+    kept = small_function(expr, float_only_of=term)
+    free = small_function(expr)
+    assert ops_of(free, ca.OP_MUL) == ops_of(kept, ca.OP_MUL) - 1
+    k = kept.float_only_node
+    assert kept.nodes[k][1] == ca.OP_ADD
+    assert all(kept.nodes[a][1] == ca.OP_MUL for a in kept.nodes[k][2])
 
 
 def test_the_controller_nodes_evaluate_to_casadi():
