@@ -86,3 +86,43 @@ def test_numpy_transcription_was_measured(quick):
     assert "paper_numpy_error" not in py, py.get("paper_numpy_error")
     assert py["paper_numpy_vs_generated_worst"] <= 1e-10
     assert py["casadi_function"]["median"] > 0
+
+
+def test_runtime_cases_are_the_steady_step():
+    """The runtime harnesses' states (steady_runtime_cases) are the bench cases with some
+    quaternions negated (the same attitudes), and the runtime object stepping through them in
+    turn never flips its hemisphere memory, where the cases as drawn do flip it (a flip step
+    evaluates the controller twice: not the steady step the runtime row measures)."""
+    import numpy as np
+    from vtolgen.derive import chain, config as config_mod
+    from vtolgen.paths import DEFAULT_CONFIG
+    from vtolgen.verify.bench import impls
+    from vtolgen.verify.bindings.runtime import Runtime
+
+    cfg = config_mod.load(str(DEFAULT_CONFIG))
+    cases = impls.bench_cases(cfg, impls.FULL)
+    steps = 3 * len(cases)
+    steady = impls.steady_runtime_cases(cfg, cases, steps)
+    q = np.asarray(chain.STATE.unpack(np.arange(chain.STATE.size, dtype=float))["q"], int).ravel()
+    negated = 0
+    for (x, est, ref), (y, est2, ref2) in zip(cases, steady):
+        assert est2 is est and ref2 is ref
+        others = np.setdiff1d(np.arange(chain.STATE.size), q)
+        assert np.array_equal(y[others], x[others])
+        assert np.array_equal(y[q], x[q]) or np.array_equal(y[q], -np.asarray(x)[q])
+        negated += not np.array_equal(y[q], x[q])
+    assert negated > 0
+
+    def flips(seq, precision):
+        rt = Runtime(cfg, precision, dt_max=impls.BENCH_DT_MAX)
+        h, n = rt.hemisphere, 0
+        for k in range(steps):
+            x, _, ref = seq[k % len(seq)]
+            assert rt.step(x, ref, impls.BENCH_HARNESS_DT)[0] == "OK"
+            n += rt.hemisphere != h
+            h = rt.hemisphere
+        return n
+
+    for precision in ("double", "float"):
+        assert flips(steady, precision) == 0
+    assert flips(cases, "double") > 0

@@ -117,8 +117,44 @@ def bench_cases(cfg, settings):
     return random_cases(cfg, settings.ncases, seed=settings.seed)
 
 
-def cases_header(cfg, cases):
-    """bench_cases.h: the cases and the runtime parameters as vtolgen_real literals."""
+def steady_runtime_cases(cfg, cases, steps):
+    """The cases of the runtime harnesses: `cases`, with the quaternion of some states negated
+    (the same attitude) so that the runtime object, stepping through them in turn, never flips
+    its hemisphere memory h in `steps` steps (checked through the binding, double and float).
+    Unrelated random states in turn flip h at some of them, and a flip evaluates the
+    controller twice (runtime header, section 9): that is the rare step, not the steady one
+    the runtime row measures. The outputs are those of the flipping sequence: the controller
+    sees h Q either way."""
+    from vtolgen.verify.bindings.runtime import Runtime
+    cases = [(np.array(x, float), est, ref) for x, est, ref in cases]
+    q = np.asarray(chain.STATE.unpack(np.arange(chain.STATE.size, dtype=float))["q"], int).ravel()
+    for _ in range(4 * len(cases) + 1):
+        flip = None
+        for p in ("double", "float"):
+            r = Runtime(cfg, p, dt_max=BENCH_DT_MAX, generated=generated_dir())
+            h0 = r.hemisphere
+            for k in range(steps):
+                x, _, ref = cases[k % len(cases)]
+                st, _ = r.step(x, ref, BENCH_HARNESS_DT)
+                if st != "OK":
+                    raise BenchError(f"runtime binding, {p}: a bench case gives {st}")
+                if r.hemisphere != h0:
+                    flip = k % len(cases)
+                    break
+            if flip is not None:
+                break
+        if flip is None:
+            return cases
+        x = cases[flip][0].copy()
+        x[q] = -x[q]
+        cases[flip] = (x, *cases[flip][1:])
+    raise BenchError("the bench cases: no quaternion signs found that keep the runtime's "
+                     "hemisphere memory from flipping")
+
+
+def cases_header(cfg, cases, rt_cases):
+    """bench_cases.h: the cases, the states of the runtime harnesses (steady_runtime_cases)
+    and the runtime parameters as vtolgen_real literals."""
     from vtolgen.verify.bindings.runtime import rt_params_vector
 
     def arr(name, rows, width):
@@ -133,6 +169,7 @@ def cases_header(cfg, cases):
         arr("bench_x", [c[0] for c in cases], chain.STATE.size),
         arr("bench_est", [c[1] for c in cases], chain.ESTIMATES.size),
         arr("bench_ref", [c[2] for c in cases], chain.REFERENCE.size),
+        arr("bench_rt_x", [c[0] for c in rt_cases], chain.STATE.size),
         "/* vtolgen_rt_params: the config, delta_r, delta_rz, dt_max */",
         f"static const vtolgen_real bench_rt_params[{prm.size}] = {{"
         + ", ".join(c_literal(v) for v in prm) + "};",
@@ -316,7 +353,9 @@ class Builder:
     def __init__(self, cfg, settings):
         self.cfg, self.settings = cfg, settings
         self.cases = bench_cases(cfg, settings)
-        text = cases_header(cfg, self.cases)
+        # the QEMU harness runs 3 N steps, callgrind at most 2 N
+        self.rt_cases = steady_runtime_cases(cfg, self.cases, 3 * settings.ncases)
+        text = cases_header(cfg, self.cases, self.rt_cases)
         key = hashlib.sha256(text.encode()).hexdigest()[:12]
         self.case_dir = BENCH_DIR / f"cases-{key}"
         _write_if_changed(self.case_dir / "bench_cases.h", text)

@@ -138,7 +138,7 @@ def run_bench(cfg, settings, log=None):
     for prec in ("double", "float"):   # runtime steps: against the runtime's ctypes binding
         rt = Runtime(cfg, prec, dt_max=BENCH_DT_MAX, generated=generated_dir())
         want = []
-        for x, _, r in b.cases:
+        for x, _, r in b.rt_cases:
             st, out = rt.step(x, r, BENCH_HARNESS_DT)
             if st != "OK":
                 raise BenchError(f"runtime binding, {prec}: a bench case gives {st}")

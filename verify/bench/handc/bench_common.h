@@ -5,8 +5,10 @@
  * (written by verify/bench/run.py: BENCH_NCASES states, estimates, references, and the
  * vtolgen_rt_params of the config as flat vtolgen_real arrays).
  * A step is vtolgen_controller (BENCH_RUNTIME undefined: state, estimates, reference of the
- * case as given) or vtolgen_rt_step (BENCH_RUNTIME: state and reference of the case; the
- * estimates are the object's own, adapted step after step with dt = BENCH_DT).
+ * case as given) or vtolgen_rt_step (BENCH_RUNTIME: state and reference of the case, the
+ * state from bench_rt_x: the case's with the quaternion negated where that keeps the
+ * runtime's hemisphere memory from flipping, the steady step; the estimates are the object's
+ * own, adapted step after step with dt = BENCH_DT).
  */
 #ifndef VTOLGEN_BENCH_COMMON_H
 #define VTOLGEN_BENCH_COMMON_H
@@ -49,7 +51,11 @@ static int bench_init(bench *b)
   vtolgen_derive(&cfg, &b->par);
 #endif
   for (i = 0; i < BENCH_NCASES; ++i) {
+#ifdef BENCH_RUNTIME
+    memcpy(&b->x[i], bench_rt_x[i], sizeof b->x[i]);   /* signs that never flip h */
+#else
     memcpy(&b->x[i], bench_x[i], sizeof b->x[i]);
+#endif
     memcpy(&b->est[i], bench_est[i], sizeof b->est[i]);
     memcpy(&b->ref[i], bench_ref[i], sizeof b->ref[i]);
   }
