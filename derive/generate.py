@@ -40,11 +40,30 @@ def derivation_hash():
     return h.hexdigest()
 
 
-def build_functions(n, heading=True, drag=False):
+# A diagonal generation (`vtolgen generate --diagonal`): these config matrices are diagonal, and
+# so are the derived constants formed from them; the generated code reads no off-diagonal entry
+# (structural zeros; the diagonal entries stay runtime inputs), and the runtime refuses a
+# config with one that is not zero (VTOLGEN_DIAGONAL_MATRICES)
+DIAGONAL_CONFIG = ("inertia", "Gamma_v", "K_q", "K_w")
+DIAGONAL_DERIVED = ("inertia", "K_p", "Gamma_v", "gamma_theta1_Gamma_v", "K_q", "K_w")
+
+
+def diagonal_structure(exprs, par_flat, der_layout):
+    """exprs (a list, substituted together so that they keep sharing their terms) with the
+    off-diagonal entries of the DIAGONAL_DERIVED matrices of the derived constants par_flat
+    replaced by zeros (CasADi then drops the products they enter)."""
+    idx = [der_layout.offsets[name] + 3 * i + j for name in DIAGONAL_DERIVED
+           for i in range(3) for j in range(3) if i != j]
+    zs = ca.vertcat(*[par_flat[k] for k in idx])
+    return ca.substitute([ca.SX(e) for e in exprs], [zs], [ca.SX.zeros(len(idx))])
+
+
+def build_functions(n, heading=True, drag=False, diagonal=False):
     """The GeneratedFunction specs for projection order n. heading=False: the paper's chain
     as printed, without the heading extension (for the bit-for-bit check; never written to
     generated/). drag=True: the drag extension (structural; `vtolgen generate --config F
-    --out DIR` for a config with [vehicle] drag)."""
+    --out DIR` for a config with [vehicle] drag). diagonal=True: the step for diagonal
+    DIAGONAL_CONFIG matrices (`vtolgen generate --diagonal`; vtolgen_derive is the same)."""
     CFG, DER = config_layout(drag), derived_layout(drag)
     cfg_flat, cfg = CFG.sym("cfg")
     derived_fn = GeneratedFunction(
@@ -55,15 +74,18 @@ def build_functions(n, heading=True, drag=False):
     inputs, s, out = chain.build_chain(n, heading, drag)
     ins = [("x", chain.STATE, inputs["x"][0]), ("est", chain.ESTIMATES, inputs["est"][0]),
            ("ref", chain.REFERENCE, inputs["ref"][0]), ("par", DER, inputs["par"][0])]
+    step, signals, corr = (chain.STEP_OUTPUTS.flatten_sx(out), chain.SIGNALS.flatten_sx(out),
+                           s["eta1_corr_value"])
+    if diagonal:
+        step, signals, corr = diagonal_structure([step, signals, corr], inputs["par"][0], DER)
     ctrl_fn = GeneratedFunction(
         "vtolgen_controller",
         "One controller step, the chain (7)-(70): thrust, torque, estimate rates, Q_d, Omega_d.",
-        ins, ("out", chain.STEP_OUTPUTS), chain.STEP_OUTPUTS.flatten_sx(out),
-        float_only=s["eta1_corr_value"])
+        ins, ("out", chain.STEP_OUTPUTS), step, float_only=corr)
     sig_fn = GeneratedFunction(
         "vtolgen_controller_signals",
         "The split (65) Omega_d' = f_Omega_d + g_Omega_d theta_a, for logging (not needed by a step).",
-        ins, ("sig", chain.SIGNALS), chain.SIGNALS.flatten_sx(out), float_only=s["eta1_corr_value"])
+        ins, ("sig", chain.SIGNALS), signals, float_only=corr)
     return [derived_fn, ctrl_fn, sig_fn]
 
 
@@ -139,9 +161,13 @@ typedef double vtolgen_real;
 """
 
 
-def header_text(fns, n, drag=False):
+def header_text(fns, n, drag=False, diagonal=False):
     ext = (" * Drag extension (beyond the paper, structural): the design model v' = mu + theta_a - D v,\n"
            " * D in vtolgen_config.drag (derive/chain.py, docs/drag-extension.md).\n" if drag else "")
+    if diagonal:
+        ext += (" * Diagonal matrices (structural, `vtolgen generate --diagonal`): the step reads no\n"
+                " * off-diagonal entry of " + ", ".join(DIAGONAL_CONFIG) + " (and of the constants formed\n"
+                " * from them); the runtime refuses a config where one is not zero.\n")
     parts = [f"/* {BANNER}\n * {SPDX}\n * vtolgen_generated.h: the structs and functions of generated/.\n"
              f" * Matrices are row-major. Projection order n = {n} (structural).\n{ext} */",
              "#ifndef VTOLGEN_GENERATED_H", "#define VTOLGEN_GENERATED_H",
@@ -150,6 +176,8 @@ def header_text(fns, n, drag=False):
              ""]
     if drag:  # runtime/vtolgen_runtime.c validates D under this macro
         parts[-1:] = ["#define VTOLGEN_EXTENSION_DRAG 1", ""]
+    if diagonal:  # runtime/vtolgen_runtime.c refuses off-diagonal entries under this macro
+        parts[-1:] = ["#define VTOLGEN_DIAGONAL_MATRICES 1", ""]
     for lay in layouts(drag):
         parts += [struct_decl(lay), size_check(lay), ""]
     for f in fns:
@@ -169,7 +197,7 @@ def source_text(f):
             f'#include "vtolgen_generated.h"\n\n' + f.body())
 
 
-def manifest(fns, n, files, heading=True, drag=False):
+def manifest(fns, n, files, heading=True, drag=False, diagonal=False):
     def lay(layout):
         return {"name": layout.name, "size": layout.size,
                 "fields": [{"name": fl.name, "shape": list(fl.shape),
@@ -178,6 +206,7 @@ def manifest(fns, n, files, heading=True, drag=False):
         "generator": "vtolgen", "license": "BSD-3-Clause", "casadi_version": ca.__version__,
         "derivation_sha256": derivation_hash(), "projection_n": n,
         "extensions": {"heading": heading, "drag": drag},  # beyond the paper (derive/chain.py)
+        "diagonal_matrices": list(DIAGONAL_CONFIG) if diagonal else [],  # structural zeros
         "layouts": [lay(x) for x in layouts(drag)],
         "functions": [{"name": f.name, "doc": f.doc,
                        "inputs": [{"arg": a, "layout": l.name} for a, l, _ in f.inputs],
@@ -188,26 +217,28 @@ def manifest(fns, n, files, heading=True, drag=False):
     }
 
 
-def render(n, heading=True, drag=False):
+def render(n, heading=True, drag=False, diagonal=False):
     """name -> text of every file of generated/ (nothing written). heading=False renders the
     paper's chain without the heading extension (tests only; generated/ has the extension).
-    drag=True: the drag extension (a config with [vehicle] drag; never the committed generated/)."""
+    drag=True: the drag extension (a config with [vehicle] drag; never the committed generated/).
+    diagonal=True: for diagonal DIAGONAL_CONFIG matrices (never the committed generated/)."""
     if ca.__version__ != CASADI_VERSION:
         raise RuntimeError(f"CasADi {ca.__version__} found, {CASADI_VERSION} pinned: "
                            "the generated code depends on the version (make generate uses .venv)")
-    fns = build_functions(n, heading, drag)
+    fns = build_functions(n, heading, drag, diagonal)
     files = {"vtolgen_real.h": REAL_H.format(banner=BANNER, spdx=SPDX),
-             "vtolgen_generated.h": header_text(fns, n, drag)}
+             "vtolgen_generated.h": header_text(fns, n, drag, diagonal)}
     for f in fns:
         files[f.name + ".c"] = source_text(f)
-    files["manifest.json"] = json.dumps(manifest(fns, n, sorted([*files, "manifest.json"]), heading, drag), indent=1) + "\n"
+    files["manifest.json"] = json.dumps(manifest(fns, n, sorted([*files, "manifest.json"]), heading, drag,
+                                                 diagonal), indent=1) + "\n"
     return files
 
 
-def write(outdir, n, drag=False):
+def write(outdir, n, drag=False, diagonal=False):
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
-    files = render(n, drag=drag)
+    files = render(n, drag=drag, diagonal=diagonal)
     for name, text in files.items():
         (outdir / name).write_text(text)
     stale = [p for p in outdir.iterdir() if p.is_file() and p.name not in files]

@@ -228,19 +228,33 @@ static int drag_positive_semidefinite(const vtolgen_real D[3][3])
 #endif
 
 /* Every requirement of the paper, in the order of the status codes; derives par and (59). */
+/* A matrix of the config the step uses: symmetric positive definite, and, for code generated
+ * for diagonal matrices (`vtolgen generate --diagonal`: VTOLGEN_DIAGONAL_MATRICES), diagonal:
+ * that step reads no off-diagonal entry, so one that is not zero would be ignored. */
+static int valid_matrix(const vtolgen_real A[3][3])
+{
+#ifdef VTOLGEN_DIAGONAL_MATRICES
+  int i, j;
+  for (i = 0; i < 3; ++i)
+    for (j = 0; j < 3; ++j)
+      if (i != j && A[i][j] != ZERO) return 0;
+#endif
+  return symmetric_positive_definite(A);
+}
+
 static vtolgen_rt_status validate(const vtolgen_rt_params *prm, vtolgen_derived *par,
                                   vtolgen_real *mu_d3_bar)
 {
   const vtolgen_config *c = &prm->cfg;
   if (!finite_positive(c->mass)) return VTOLGEN_RT_ERR_MASS;
   if (!finite_positive(c->gravity)) return VTOLGEN_RT_ERR_GRAVITY;
-  if (!symmetric_positive_definite(c->inertia)) return VTOLGEN_RT_ERR_INERTIA;
+  if (!valid_matrix(c->inertia)) return VTOLGEN_RT_ERR_INERTIA;
   if (!finite_positive(c->k1)) return VTOLGEN_RT_ERR_K1;
   if (!finite_positive(c->kv)) return VTOLGEN_RT_ERR_KV;
   if (!finite_positive(c->k_theta)) return VTOLGEN_RT_ERR_K_THETA;
-  if (!symmetric_positive_definite(c->Gamma_v)) return VTOLGEN_RT_ERR_GAMMA_V;
-  if (!symmetric_positive_definite(c->K_q)) return VTOLGEN_RT_ERR_K_Q;
-  if (!symmetric_positive_definite(c->K_w)) return VTOLGEN_RT_ERR_K_W;
+  if (!valid_matrix(c->Gamma_v)) return VTOLGEN_RT_ERR_GAMMA_V;
+  if (!valid_matrix(c->K_q)) return VTOLGEN_RT_ERR_K_Q;
+  if (!valid_matrix(c->K_w)) return VTOLGEN_RT_ERR_K_W;
   if (!finite_positive(c->gamma_q)) return VTOLGEN_RT_ERR_GAMMA_Q;
   if (!finite_positive(c->gamma_theta1)) return VTOLGEN_RT_ERR_GAMMA_THETA1;
   if (!finite_positive(c->gamma_theta2)) return VTOLGEN_RT_ERR_GAMMA_THETA2;

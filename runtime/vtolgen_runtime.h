@@ -241,6 +241,17 @@
  *   cancels the known drag (mu_d (35) + D v, with the tuning function and Omega_d' derived for
  *   it). init checks D finite with D + D^T positive semi-definite (ERR_DRAG). The committed
  *   generated/ has no drag: vtolgen_config is the paper's and this section does not apply.
+ *
+ * ------------------------------------------------------------------------------------------
+ * 11. Diagonal matrices (a code-generation choice, not a change of the law)
+ *
+ *   `vtolgen generate --diagonal --out DIR` writes a step for diagonal I_b, Gamma_v, K_q, K_w
+ *   (its vtolgen_generated.h defines VTOLGEN_DIAGONAL_MATRICES): the off-diagonal entries are
+ *   structural zeros, so the step has ~11 % fewer operations (docs/performance.md); the
+ *   diagonal entries stay runtime inputs, and the structs are the same. init and set_params
+ *   of such a build refuse a config where one of those off-diagonal entries is not zero
+ *   (ERR_INERTIA, ERR_GAMMA_V, ERR_K_Q, ERR_K_W): the step would ignore it. The committed
+ *   generated/ is the general build.
  */
 #ifndef VTOLGEN_RUNTIME_H
 #define VTOLGEN_RUNTIME_H
@@ -300,13 +311,13 @@ typedef enum {
   /* parameters (init / set_params): the one named violates the paper's requirement */
   VTOLGEN_RT_ERR_MASS = 10,             /* m > 0, finite */
   VTOLGEN_RT_ERR_GRAVITY = 11,          /* g > 0, finite */
-  VTOLGEN_RT_ERR_INERTIA = 12,          /* I_b = I_b^T > 0 (Cholesky), finite */
+  VTOLGEN_RT_ERR_INERTIA = 12,          /* I_b = I_b^T > 0 (Cholesky), finite; diagonal for a --diagonal build */
   VTOLGEN_RT_ERR_K1 = 13,               /* k_1 > 0 (35) */
   VTOLGEN_RT_ERR_KV = 14,               /* k_v > 0 (35) */
   VTOLGEN_RT_ERR_K_THETA = 15,          /* k_theta > 0 (28) */
-  VTOLGEN_RT_ERR_GAMMA_V = 16,          /* Gamma_v = Gamma_v^T > 0 (35) */
-  VTOLGEN_RT_ERR_K_Q = 17,              /* K_q = K_q^T > 0 (56) */
-  VTOLGEN_RT_ERR_K_W = 18,              /* K_w = K_w^T > 0 (68) */
+  VTOLGEN_RT_ERR_GAMMA_V = 16,          /* Gamma_v = Gamma_v^T > 0 (35); diagonal for a --diagonal build */
+  VTOLGEN_RT_ERR_K_Q = 17,              /* K_q = K_q^T > 0 (56); diagonal for a --diagonal build */
+  VTOLGEN_RT_ERR_K_W = 18,              /* K_w = K_w^T > 0 (68); diagonal for a --diagonal build */
   VTOLGEN_RT_ERR_GAMMA_Q = 19,          /* gamma_q > 0 (48) */
   VTOLGEN_RT_ERR_GAMMA_THETA1 = 20,     /* gamma_theta1 > 0 (48) */
   VTOLGEN_RT_ERR_GAMMA_THETA2 = 21,     /* gamma_theta2 > 0 (66) */

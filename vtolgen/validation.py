@@ -38,13 +38,13 @@ STATUS = {
     "ERR_NULL": (1, "a NULL pointer argument"),
     "ERR_MASS": (10, "m > 0, finite"),
     "ERR_GRAVITY": (11, "g > 0, finite"),
-    "ERR_INERTIA": (12, "I_b = I_b^T > 0 (Cholesky), finite"),
+    "ERR_INERTIA": (12, "I_b = I_b^T > 0 (Cholesky), finite; diagonal for a --diagonal build"),
     "ERR_K1": (13, "k_1 > 0 (35)"),
     "ERR_KV": (14, "k_v > 0 (35)"),
     "ERR_K_THETA": (15, "k_theta > 0 (28)"),
-    "ERR_GAMMA_V": (16, "Gamma_v = Gamma_v^T > 0 (35)"),
-    "ERR_K_Q": (17, "K_q = K_q^T > 0 (56)"),
-    "ERR_K_W": (18, "K_w = K_w^T > 0 (68)"),
+    "ERR_GAMMA_V": (16, "Gamma_v = Gamma_v^T > 0 (35); diagonal for a --diagonal build"),
+    "ERR_K_Q": (17, "K_q = K_q^T > 0 (56); diagonal for a --diagonal build"),
+    "ERR_K_W": (18, "K_w = K_w^T > 0 (68); diagonal for a --diagonal build"),
     "ERR_GAMMA_Q": (19, "gamma_q > 0 (48)"),
     "ERR_GAMMA_THETA1": (20, "gamma_theta1 > 0 (48)"),
     "ERR_GAMMA_THETA2": (21, "gamma_theta2 > 0 (66)"),
@@ -294,6 +294,31 @@ def check_drag(D, dtype=np.float64, where="vehicle.drag"):
                               where)
 
 
+def off_diagonal(cfg):
+    """The first off-diagonal entry that is not zero among the matrices a diagonal generation
+    holds diagonal (derive/generate.py DIAGONAL_CONFIG), as (field, i, j, value), or None."""
+    from vtolgen.derive.generate import DIAGONAL_CONFIG
+    for name in DIAGONAL_CONFIG:
+        A = np.asarray(cfg.values[name], dtype=np.float64).reshape(3, 3)
+        for i in range(3):
+            for j in range(3):
+                if i != j and A[i, j] != 0.0:
+                    return name, i, j, float(A[i, j])
+    return None
+
+
+def check_diagonal(cfg):
+    """A config for a diagonal generation (`vtolgen generate --diagonal`): the status the
+    runtime built from one gives (vtolgen_rt_init: the matrix's own status) for an off-diagonal
+    entry that is not zero."""
+    bad = off_diagonal(cfg)
+    if bad is not None:
+        name, i, j, v = bad
+        status = {k: st for k, st, _ in _ORDER}[name]
+        raise ValidationError(status, f"{name}[{i}][{j}] = {v!r} is not zero, and a diagonal "
+                              f"build reads no off-diagonal entry", f"{cfg.path}: {section_key(name)}")
+
+
 def _check_limits(cfg, path):
     """The actuator limits (extension beyond the paper; header section 8) against the vehicle,
     by derive/actuators.py actuator_limits, the one definition every consumer uses."""
@@ -363,7 +388,8 @@ def generate_hint(cfg_path):
 def check_generated(cfg, generated_dir, user="vtolgen"):
     """Refuse a config the generated code in `generated_dir` cannot run: another projection
     order n, the drag extension on one side only (structural: a config with [vehicle] drag
-    needs a drag build, a drag build a config with D), or code generated from another version
+    needs a drag build, a drag build a config with D), a config with an off-diagonal entry
+    for a diagonal build (`vtolgen generate --diagonal`), or code generated from another version
     of derive/. Returns the manifest. `user` (who needs the code) is for the caller's message;
     the text says what to run."""
     from vtolgen.derive.generate import derivation_hash
@@ -387,6 +413,15 @@ def check_generated(cfg, generated_dir, user="vtolgen"):
                                "no vehicle.drag") + f", but {gdir} was generated "
             + ("without" if want else "with") + " the drag extension (structural: it changes the "
             f"design model and the config struct); {generate_hint(cfg.path)}")
+    bad = off_diagonal(cfg) if man.get("diagonal_matrices") else None
+    if bad is not None:
+        name, i, j, v = bad
+        raise GenerationMismatch(
+            f"{cfg.path}: {section_key(name)}[{i}][{j}] = {v!r}, but {gdir} was generated for "
+            f"diagonal {', '.join(man['diagonal_matrices'])} (`vtolgen generate --diagonal`: "
+            f"it reads no off-diagonal entry); generate code for this config with `vtolgen "
+            f"generate --config {cfg.path} --out DIR` (without --diagonal) and pass "
+            f"`--generated DIR`")
     if man.get("derivation_sha256") != derivation_hash():
         raise GenerationMismatch(
             f"{gdir} was generated from another version of derive/ (derivation hash "

@@ -31,8 +31,9 @@ def generated_dir():
 
 def use_generated(folder):
     """Measure the generated C in `folder` (a `vtolgen generate --out DIR`) instead of the
-    committed generated/."""
-    _GENERATED[0] = Path(folder)
+    committed generated/ (a relative path is taken from the current folder: the builds run
+    elsewhere)."""
+    _GENERATED[0] = Path(folder).resolve()
 ARM_RT = VERIFY / "m4f"
 BENCH_DIR = BUILD / "bench"
 OUT = chain.STEP_OUTPUTS
