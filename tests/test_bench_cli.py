@@ -126,3 +126,16 @@ def test_runtime_cases_are_the_steady_step():
     for precision in ("double", "float"):
         assert flips(steady, precision) == 0
     assert flips(cases, "double") > 0
+
+
+def test_a_relative_generated_folder_is_taken_from_the_current_folder(monkeypatch, tmp_path):
+    """`vtolgen bench --generated DIR` with a relative DIR: the builds run in other folders, so
+    the bench holds it as an absolute path (it failed to find the sources before)."""
+    from vtolgen.verify.bench import impls
+    before = impls.generated_dir()
+    monkeypatch.chdir(tmp_path)
+    try:
+        impls.use_generated("gen")
+        assert impls.generated_dir() == (tmp_path / "gen").resolve()
+    finally:
+        impls.use_generated(before)
