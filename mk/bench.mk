@@ -6,12 +6,14 @@
 # `make bench-refgen`: the reference generator's instructions per step beside the controller's
 # on the Cortex-M4F (verify/bench/refgen.py; part of `make bench`, its block in
 # docs/performance.md rewritten by `make bench-docs`).
-# `make bench-diagonal`: the same run on the diagonal generation (`vtolgen generate --diagonal`
-# into build/diag; docs/performance.md, "The diagonal generation").
+# `make bench-diagonal` (also the last step of `make bench`): the same run on the diagonal
+# generation (`vtolgen generate --diagonal` into build/diag; docs/performance.md, "The diagonal
+# generation").
 .PHONY: bench bench-docs bench-refgen bench-diagonal
 
 bench: $(STAMP) $(DEPS_STAMP) bench-refgen
 	$(VTOLGEN) bench --json build/bench.json --markdown build/bench.md --plot build/bench.png
+	$(MAKE) --no-print-directory bench-diagonal
 
 bench-diagonal: $(STAMP) $(DEPS_STAMP)
 	$(VTOLGEN) generate --diagonal --out build/diag
