@@ -380,8 +380,8 @@ class GeneratedFunction:
             else:
                 out.append((sign, n))
 
-        def factors(n, out, top=False):        # factors of the product tree at n
-            if (top or uses[n] == 1) and op(n) == ca.OP_MUL:
+        def factors(n, out):   # factors of the product tree at n (a term: used once)
+            if uses[n] == 1 and op(n) == ca.OP_MUL:
                 for a in nodes[n][2]:
                     factors(a, out)
             else:

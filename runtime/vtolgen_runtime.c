@@ -227,7 +227,6 @@ static int drag_positive_semidefinite(const vtolgen_real D[3][3])
 }
 #endif
 
-/* Every requirement of the paper, in the order of the status codes; derives par and (59). */
 /* A matrix of the config the step uses: symmetric positive definite, and, for code generated
  * for diagonal matrices (`vtolgen generate --diagonal`: VTOLGEN_DIAGONAL_MATRICES), diagonal:
  * that step reads no off-diagonal entry, so one that is not zero would be ignored. */
@@ -242,6 +241,7 @@ static int valid_matrix(const vtolgen_real A[3][3])
   return symmetric_positive_definite(A);
 }
 
+/* Every requirement of the paper, in the order of the status codes; derives par and (59). */
 static vtolgen_rt_status validate(const vtolgen_rt_params *prm, vtolgen_derived *par,
                                   vtolgen_real *mu_d3_bar)
 {

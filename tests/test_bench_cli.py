@@ -103,11 +103,11 @@ def test_runtime_cases_are_the_steady_step():
     cases = impls.bench_cases(cfg, impls.FULL)
     steps = 3 * len(cases)
     steady = impls.steady_runtime_cases(cfg, cases, steps)
-    q = np.asarray(chain.STATE.unpack(np.arange(chain.STATE.size, dtype=float))["q"], int).ravel()
+    q = np.arange(chain.STATE.offsets["q"], chain.STATE.offsets["q"] + 4)
+    others = np.setdiff1d(np.arange(chain.STATE.size), q)
     negated = 0
     for (x, est, ref), (y, est2, ref2) in zip(cases, steady):
         assert est2 is est and ref2 is ref
-        others = np.setdiff1d(np.arange(chain.STATE.size), q)
         assert np.array_equal(y[others], x[others])
         assert np.array_equal(y[q], x[q]) or np.array_equal(y[q], -np.asarray(x)[q])
         negated += not np.array_equal(y[q], x[q])

@@ -128,7 +128,7 @@ def steady_runtime_cases(cfg, cases, steps):
     sees h Q either way."""
     from vtolgen.verify.bindings.runtime import Runtime
     cases = [(np.array(x, float), est, ref) for x, est, ref in cases]
-    q = np.asarray(chain.STATE.unpack(np.arange(chain.STATE.size, dtype=float))["q"], int).ravel()
+    q = slice(chain.STATE.offsets["q"], chain.STATE.offsets["q"] + 4)
     for _ in range(4 * len(cases) + 1):
         flip = None
         for p in ("double", "float"):
