@@ -72,6 +72,37 @@ def test_targets_are_all_reported(quick):
         assert isinstance(t["met"], bool) and math.isfinite(t["value"]), t
 
 
+def test_a_target_not_met_says_why_from_this_run(quick):
+    res, _ = quick
+    for t in res["targets"]:
+        if t["met"]:
+            assert "reason" not in t, t
+        else:   # the reason quotes numbers this run measured (variants, float sources)
+            assert t["reason"] and "measured" in t["reason"] and "would be needed" in t["reason"], t
+
+
+def test_variants_are_the_same_controller(quick):
+    res, _ = quick
+    var = res["variants"]
+    assert set(var) == {"paper_chain", "diagonal", "headings"}   # the default config is diagonal
+    for name, v in var.items():
+        assert v["vs_generated"] <= 1e-12 and v["thumb"] > 0 and v["x86"] > 0, (name, v)
+    # the paper's chain has no sin/cos; at psi != 0 libm does more than at psi = 0
+    assert var["paper_chain"]["lib_calls"] == {}
+    assert var["headings"]["lib_instructions"] > res["arm"]["generated/controller"]["dynamic"]["lib_instructions"]
+
+
+def test_float_sources_replay_the_float_build(quick):
+    res, _ = quick
+    src = res["float_sources"]
+    assert set(src) == set(res["accuracy_presets"])
+    for name, v in src.items():
+        assert v["replay_bitwise"], name
+        # the preset's worst float error is the one preset_accuracy measured on the same states
+        assert v["float_worst"] == res["accuracy_presets"][name]["float_worst"], name
+        assert v["carried"][0][0] == 0 and v["carried"][0][1] == v["float_worst"], name
+
+
 def test_accuracy_per_preset(quick):
     res, _ = quick
     presets = res["accuracy_presets"]

@@ -112,10 +112,11 @@ def stats(values):
 
 # --- sources of the implementations ----------------------------------------------------------
 
-def bench_cases(cfg, settings):
+def bench_cases(cfg, settings, headings=False):
     """The fixed cases of the harnesses: (x, est, ref) lists (random_cases, 40 % of the
-    estimates in the shell where the projection (23) is active)."""
-    return random_cases(cfg, settings.ncases, seed=settings.seed)
+    estimates in the shell where the projection (23) is active; psi = 0, where every peer
+    computes the same controller, unless headings: verify/bench/variants.py)."""
+    return random_cases(cfg, settings.ncases, seed=settings.seed, heading=headings)
 
 
 def steady_runtime_cases(cfg, cases, steps):
@@ -351,11 +352,15 @@ def compile_object(cc, flags, src, include, outdir):
 class Builder:
     """Builds the harness binaries (host) and ELF images (Cortex-M4F) of every implementation."""
 
-    def __init__(self, cfg, settings):
+    def __init__(self, cfg, settings, runtime=True, headings=False):
+        """runtime=False: for controller images only (the runtime harness's states are then
+        the cases as drawn, unchecked); headings: cases with a heading (bench_cases); both for
+        verify/bench/variants.py."""
         self.cfg, self.settings = cfg, settings
-        self.cases = bench_cases(cfg, settings)
+        self.cases = bench_cases(cfg, settings, headings)
         # the QEMU harness runs 3 N steps, callgrind at most 2 N
-        self.rt_cases = steady_runtime_cases(cfg, self.cases, 3 * settings.ncases)
+        self.rt_cases = (steady_runtime_cases(cfg, self.cases, 3 * settings.ncases) if runtime
+                         else self.cases)
         text = cases_header(cfg, self.cases, self.rt_cases)
         key = hashlib.sha256(text.encode()).hexdigest()[:12]
         self.case_dir = BENCH_DIR / f"cases-{key}"

@@ -186,7 +186,7 @@ def arm_measure(builder, impl, target):
         """vdiv/vsqrt/f64 instructions, calls from our code into the library (by callee),
         every entry of a double helper (also nested), instructions executed in library code."""
         c = {"vdiv.f32": 0, "vsqrt.f32": 0, "f64": 0, "lib_calls": {}, "double_entries": 0,
-             "lib_insns": 0}
+             "lib_insns": 0, "vldr": 0, "vstr": 0}
         prev = None
         for pc in span:
             mn = kind.get(pc, "")
@@ -196,6 +196,8 @@ def arm_measure(builder, impl, target):
                 c["f64"] += 1
             if pc not in in_ours:
                 c["lib_insns"] += 1
+            elif mn.startswith(("vldr", "vstr")):   # FPU loads and stores in our code
+                c[mn[:4]] += 1
             f = entry_of.get(pc)
             if f is not None and f not in ours:
                 name = funcs[f]["name"]
@@ -210,10 +212,11 @@ def arm_measure(builder, impl, target):
     lib = {f: (m1["lib_calls"].get(f, 0) - m0["lib_calls"].get(f, 0)) / ncases
            for f in set(m0["lib_calls"]) | set(m1["lib_calls"])}
     d = {k: (m1[k] - m0[k]) / ncases for k in ("vdiv.f32", "vsqrt.f32", "f64", "double_entries",
-                                               "lib_insns")}
+                                               "lib_insns", "vldr", "vstr")}
     dyn = {"vdiv": d["vdiv.f32"], "vsqrt": d["vsqrt.f32"], "f64_insns": d["f64"],
            "lib_calls": {k: v for k, v in sorted(lib.items()) if v},
-           "lib_instructions": d["lib_insns"], "double_calls": d["double_entries"]}
+           "lib_instructions": d["lib_insns"], "double_calls": d["double_entries"],
+           "vldr": d["vldr"], "vstr": d["vstr"]}
     # static: the step path
     entry = "vtolgen_rt_step" if target == "runtime" else "vtolgen_controller"
     path = reachable(funcs, entry)

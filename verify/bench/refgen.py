@@ -9,7 +9,6 @@ The harness is verify/bench/handc/arm/bench_refgen_arm.c; its parameters are wri
 `vtolgen export` from configs/default.toml (the header a flight stack would include).
 """
 import argparse
-import re
 import sys
 from pathlib import Path
 

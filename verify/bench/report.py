@@ -117,7 +117,8 @@ def python_markdown(res):
 
 
 def targets_markdown(res):
-    lines = ["| target | measured | met |", "|---|---:|---|"]
+    lines = ["| target | measured | met | not met: the measured reason, what would be needed |",
+             "|---|---:|---|---|"]
     for t in res["targets"]:
         v = t["value"]
         v = int(v) if float(v).is_integer() and abs(v) < 1e9 else v
@@ -126,7 +127,7 @@ def targets_markdown(res):
         met = "yes" if t["met"] else "**no**"
         if "aim_met" in t:
             met += " (2x aim: " + ("yes" if t["aim_met"] else "no") + ")"
-        lines.append(f"| {t['target']} | {val} {t['unit']} | {met} |")
+        lines.append(f"| {t['target']} | {val} {t['unit']} | {met} | {t.get('reason') or ''} |")
     cg, arm = res["callgrind"], res["arm"]
     px, pt = cg["casadi_plain/controller/double"]["net"], arm["casadi_plain/controller"]["net"]
     gx, gt = cg["generated/controller/double"]["net"], arm["generated/controller"]["net"]
@@ -200,6 +201,54 @@ def parts_markdown(res):
     return "\n".join(lines)
 
 
+def float_sources_markdown(res):
+    """Where the float error comes from, per preset (verify/bench/float_error.py)."""
+    src = res.get("float_sources", {})
+    lines = ["| preset: where the float error comes from | float worst (state, output) "
+             "| there: float arithmetic / float constants | largest single roundings there "
+             "| exact arithmetic, float constants: worst (largest constants) "
+             "| operations in double (of the step's) -> worst over the states |",
+             "|---|---:|---|---|---|---|"]
+    for name, v in src.items():
+        head = f"| {name} | {v['float_worst']:.1e} ({v['state']}, {v['output']}) "
+        if not v.get("replay_bitwise"):
+            lines.append(head + "| the replay differs from the float build: not analysed | | | |")
+            continue
+        rounds = ", ".join(f"{r['what']} {r['error']:.1e}" for r in v["roundings"])
+        cf = v["constants_floor"]
+        consts = ", ".join(f"{c} {e:.1e}" for c, e in cf["by_constant"])
+        path = " -> ".join(f"{k}: {e:.1e}" for k, e in v["carried"])
+        lines.append(head + f"| {v['arithmetic']:.1e} / {v['constants']:.1e} | {rounds} "
+                     f"| {cf['error']:.1e} ({consts}) | {path} (of {v['operations']}) |")
+    return "\n".join(lines)
+
+
+def _libm(d):
+    calls = ", ".join(f"{k} {v:g}" for k, v in d["lib_calls"].items()) or "none"
+    return f"{d['lib_instructions']:.0f} ({calls})"
+
+
+def variants_markdown(res):
+    """The structural variants measured beside the generation (verify/bench/variants.py)."""
+    var = res.get("variants", {})
+    if not var:
+        return "Variants: not measured (the measured generation is not the committed form)."
+    a, cg = res["arm"]["generated/controller"], res["callgrind"]["generated/controller/double"]
+    lines = ["| controller (net of the harness) | x86 instr/step | Thumb instr/step | cycles/step >= "
+             "| Thumb instr/step in libm (calls) |",
+             "|---|---:|---:|---:|---|",
+             f"| generated (vtolgen), measured above | {cg['net']:.0f} | {a['net']:.0f} "
+             f"| {a['cycles_lower_bound'] - res['arm']['null/controller']['cycles_lower_bound']:.0f} "
+             f"| {_libm(a['dynamic'])} |"]
+    for v in var.values():
+        if "skipped" in v:
+            lines.append(f"| {v['label']}: not measured, {v['skipped']} | | | | |")
+        else:
+            lines.append(f"| {v['label']} | {v['x86']:.0f} | {v['thumb']:.0f} | {v['cycles']:.0f} "
+                         f"| {_libm(v)} |")
+    return "\n".join(lines)
+
+
 def symforce_markdown(res):
     if "symforce_generation" not in res:
         return ("SymForce peer: not measured (the optional `bench` extra is not installed: "
@@ -216,8 +265,8 @@ def symforce_markdown(res):
 
 def summary_text(res):
     return "\n\n".join([table_markdown(res), python_markdown(res), arm_markdown(res),
-                        parts_markdown(res), accuracy_markdown(res), presets_markdown(res),
-                        symforce_markdown(res),
+                        parts_markdown(res), variants_markdown(res), accuracy_markdown(res),
+                        presets_markdown(res), float_sources_markdown(res), symforce_markdown(res),
                         targets_markdown(res), machine_markdown(res)])
 
 

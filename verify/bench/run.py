@@ -51,7 +51,9 @@ from vtolgen.verify.bindings import cbuild
 from vtolgen.verify.bench.accuracy import accuracy, preset_accuracy, step_library, worst_fieldwise
 from vtolgen.verify.bench.host import dump_outputs, host_callgrind, python_timers, timed_rounds
 from vtolgen.verify.bench.impls import generated_dir, ARM_CC, ARM_CPU, ARM_OPT, ARM_RT, BENCH_DT_MAX, BENCH_HARNESS_DT, BenchError, Builder, HOST_OPT, IMPLS, PEERS, RUNTIME_GAIN_PEERS, TARGET_CYCLES_CONTROLLER, TARGET_CYCLES_RUNTIME, TARGET_FLOAT_ERR, TARGET_SYMFORCE_AGREE, TARGET_THUMB, TARGET_X86, HEADING_BASE_THUMB, HEADING_BASE_X86, HEADING_BUDGET, _log
+from vtolgen.verify.bench.float_error import generation_build, presets_sources
 from vtolgen.verify.bench.m4f import arm_measure
+from vtolgen.verify.bench.variants import measure_variants
 
 # --- the run -------------------------------------------------------------------------------
 
@@ -190,6 +192,14 @@ def run_bench(cfg, settings, log=None):
     res["accuracy"] = accuracy(cfg, settings, [k for k in IMPLS if k != "null"])
     log("bench: float accuracy of the generated controller on every preset of configs/")
     res["accuracy_presets"] = preset_accuracy(cfg, settings)
+    log("bench: where the float error comes from (the replay of the generated controller)")
+    res["float_sources"] = presets_sources(settings, TARGET_FLOAT_ERR)
+    n_b, heading_b, drag_b, diagonal_b = generation_build()
+    if heading_b and not drag_b and not diagonal_b:   # the committed generation's form
+        res["variants"] = measure_variants(cfg, settings,
+                                           dump_outputs(bins["generated/controller/double"]), log)
+    else:
+        res["variants"] = {}
     if "symforce_runtime" in IMPLS:
         from vtolgen.verify.bench.symforce import generate as sf_gen
         res["symforce_generation"] = {f: sf_gen.generation_info(cfg, f)
@@ -237,7 +247,7 @@ def targets(res):
                                   + (" with runtime gains" if runtime_only else ", gains baked included"),
                         "value": table(best) / gen,
                         "unit": f"x (fewest of the peers, {IMPLS[best].label}: {table(best):.0f}, / generated)",
-                        "met": gen < table(best)})
+                        "met": gen < table(best), "peer_value": table(best)})
     for target, limit in (("controller", TARGET_CYCLES_CONTROLLER), ("runtime", TARGET_CYCLES_RUNTIME)):
         v = arm[f"generated/{target}"]["cycles_lower_bound"] - arm["null/controller"]["cycles_lower_bound"]
         out.append({"target": f"Cortex-M4F cycle lower bound <= {limit} per "
@@ -252,6 +262,9 @@ def targets(res):
     out.append({"target": f"float error <= {TARGET_FLOAT_ERR:g} for every output, every preset of configs/",
                 "value": ferr, "unit": f"worst norm-wise relative error (preset {worst_preset[0]})",
                 "met": ferr <= TARGET_FLOAT_ERR})
+    for t in out:
+        if not t["met"]:
+            t["reason"] = shortfall_reason(t, res)
     if "symforce_runtime" in res["accuracy"]:
         agree = max(res["accuracy"][k]["double_vs_generated_worst"]
                     for k in ("symforce_runtime", "symforce_baked"))
@@ -259,3 +272,56 @@ def targets(res):
                     "value": agree, "unit": "worst norm-wise relative difference of an output",
                     "met": agree <= TARGET_SYMFORCE_AGREE})
     return out
+
+
+def shortfall_reason(target, res):
+    """For a target not met: its measured reason and what would be needed, from this run's
+    own measurements (the variants, the instruction mix, the float error's sources)."""
+    var = {k: v for k, v in res.get("variants", {}).items() if "skipped" not in v}
+    t = target["target"]
+    if t.startswith("float error"):
+        return float_reason(res)
+    if "cycle lower bound" in t or "instructions per step than every peer" in t:
+        key = "cycles" if "cycle" in t else ("x86" if "x86" in t else "thumb")
+        a = res["arm"]["generated/controller"]
+        dyn = a["dynamic"]
+        parts = []
+        if key == "cycles":
+            divs = dyn["vdiv"] + dyn["vsqrt"]
+            parts.append(f"{a['net']:.0f} Thumb instructions ({dyn['vldr'] + dyn['vstr']:.0f} of them "
+                         f"FPU loads and stores) + 13 more for each of the {divs:.0f} divisions and "
+                         f"square roots (14 cycles each)")
+        for k, v in var.items():
+            parts.append(f"{v['label']}: {v[key]:.0f}")
+        structural = {k: v for k, v in var.items() if k != "headings"}
+        return ("measured: " + "; ".join(parts) + "; what would be needed: "
+                + (" or ".join(v["label"] for v in structural.values() if v[key] <= _limit(target, key))
+                   or "more than either structural variant") + " meets it")
+    return None
+
+
+def _limit(target, key):
+    """The number a variant must reach to meet `target` (same unit as its value)."""
+    return TARGET_CYCLES_CONTROLLER if key == "cycles" else target["peer_value"] - 1
+
+
+def float_reason(res):
+    src = {k: v for k, v in res.get("float_sources", {}).items() if v.get("replay_bitwise")}
+    if not src:
+        return "the replay of the generated controller did not reproduce the float build: not analysed"
+    worst_key = max(src, key=lambda k: src[k]["float_worst"])
+    w = src[worst_key]
+    top = w["roundings"][0]
+    reached = [v["carried"][-1] for v in src.values()]
+    ops = max(r[0] for r in reached)
+    ok = all(r[1] <= TARGET_FLOAT_ERR for r in reached)
+    floor = max(src.items(), key=lambda kv: kv[1]["constants_floor"]["error"])
+    return (f"measured (replay of the float build, bit for bit): at the worst state of {worst_key} "
+            f"{w['arithmetic']:.1e} from the float arithmetic and {w['constants']:.1e} from the "
+            f"constants stored in float; its largest single rounding is {top['what']} "
+            f"({top['error']:.1e} alone); exact arithmetic with float constants stays below "
+            f"{floor[1]['constants_floor']['error']:.1e} on every preset ({floor[0]}); what would be "
+            f"needed: " + (f"at most {ops} of the {w['operations']} operations in extended precision "
+                           f"(double-float) bring every preset to <= {TARGET_FLOAT_ERR:g}"
+                           if ok else f"more than {ops} operations in extended precision")
+            + " (table: where the float error comes from)")
