@@ -198,7 +198,7 @@ def _signals_function(n, heading, drag):
 
 def describe(rep, node, case, par_double, build):
     """The chain signal (derive/chain.py) operation `node` computes at case (its value to
-    1e-10), else "an OP of SIGNAL" with the nearest later operation that computes one (the
+    1e-10), else "an OP feeding SIGNAL" with the nearest later operation that computes one (the
     first found going forward through the consumers), else "an OP"; build = (n, heading,
     drag) of the generation."""
     names, fn = _signals_function(*build)
@@ -234,7 +234,7 @@ def describe(rep, node, case, par_double, build):
         for c in sorted(nxt):
             found = name_of(c)
             if found:
-                return f"an {op} of {found}" if op[0] in "aeiou" else f"a {op} of {found}"
+                return f"an {op} feeding {found}" if op[0] in "aeiou" else f"a {op} feeding {found}"
         frontier = nxt
     return f"an {op}" if op[0] in "aeiou" else f"a {op}"
 
