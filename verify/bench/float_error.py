@@ -4,15 +4,21 @@
   (GeneratedFunction.nodes, in emission order, after the emitter's rewrites), evaluated one by
   one on numpy arrays (one column per state). In float32 it gives the float C build's outputs
   bit for bit, in float64 the double build's (the float-only correction read as 0, as
-  VTOLGEN_FLOAT_ONLY does there): tests/test_bench_float_error.py checks both against the C.
-- constants_floor: the double C build given the derived constants the float build stores
-  (vtolgen_derive in float; a constant stored as a float pair counts as its sum): the error left when every operation of the step is exact
-  and only the constants are float.
-- attribution: at one state, the double replay with the result of one operation rounded to
+  VTOLGEN_FLOAT_ONLY does there): tests/test_bench_float_error.py checks both against the C,
+  and preset_sources on every state it reads.
+- the constants' part: the double replay given the derived constants the float build stores
+  (vtolgen_derive in float; a constant stored as a float pair counts as its sum,
+  as_double_build_sees): the error left when every operation is exact and only the constants
+  are float; constants_attribution names the constants that cause it.
+- contributions: at one state, the double replay with the result of one operation rounded to
   float, for every operation at once (one column each): the error each rounding causes alone
-  (to first order, the float error is their signed sum), largest first, named by the chain
-  signal the operation computes where one matches. Then the float replay with the largest
-  contributors carried in double: how far extended precision on those operations would go.
+  (to first order the float error is their signed sum); describe names an operation by the
+  chain signal it computes (or feeds).
+- carry_until: the float replay with the operations that contribute most at its worst states
+  computed in double, more at a time, until every state is within the target: how far
+  extended precision on that many operations would go.
+preset_sources puts these together for one config, presets_sources for every preset of
+configs/; the bench reports them (docs/performance.md, "where the float error comes from").
 """
 import functools
 import re
@@ -92,8 +98,18 @@ class Replay:
         "double": float64 throughout, the float-only correction 0 (the double build), and
         round_nodes[k] (an array of node indices, one per column) rounded to float in that
         column only."""
+        vals = self._evaluate(inputs, precision, set(double_nodes), round_nodes)
+        out = np.zeros((self.out_size, inputs[0].shape[1]))
+        for i, n in self.outputs:
+            out[i] = np.asarray(vals[n], np.float64)
+        return out
+
+    def values(self, inputs):
+        """Every node's value in the double replay at the columns of inputs."""
+        return self._evaluate(inputs, "double", set(), None)
+
+    def _evaluate(self, inputs, precision, keep, round_nodes):
         ncol = inputs[0].shape[1]
-        keep = set(double_nodes)
         vals = [None] * len(self.plan)
         with np.errstate(all="ignore"):
             for n, (kind, what, args) in enumerate(self.plan):
@@ -102,12 +118,8 @@ class Replay:
                 elif kind == "const":
                     v = np.full(ncol, what)
                 else:
-                    ops = [vals[a] for a in args]
-                    if n in keep or precision == "double" or kind == "libm":
-                        ops = [np.asarray(o, np.float64) for o in ops]
-                    else:
-                        ops = [np.asarray(o, np.float32) for o in ops]
-                    v = what(*ops)
+                    wide = n in keep or precision == "double" or kind == "libm"
+                    v = what(*[np.asarray(vals[a], np.float64 if wide else np.float32) for a in args])
                 if precision == "float" and n not in keep:
                     v = np.asarray(v, np.float32)
                 elif precision == "double":
@@ -120,23 +132,6 @@ class Replay:
                             v = v.copy()
                             v[hit] = v[hit].astype(np.float32)
                 vals[n] = v
-        out = np.zeros((self.out_size, ncol))
-        for i, n in self.outputs:
-            out[i] = np.asarray(vals[n], np.float64)
-        return out
-
-    def values(self, inputs):
-        """Every node's double value at the columns of inputs (for naming)."""
-        vals = [None] * len(self.plan)
-        ncol = inputs[0].shape[1]
-        with np.errstate(all="ignore"):
-            for n, (kind, what, args) in enumerate(self.plan):
-                if kind == "in":
-                    vals[n] = np.asarray(inputs[what[0]][what[1]], np.float64)
-                elif kind == "const":
-                    vals[n] = np.full(ncol, what)
-                else:
-                    vals[n] = np.zeros(ncol) if n == self.float_only else what(*[vals[a] for a in args])
         return vals
 
 
