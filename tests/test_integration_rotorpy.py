@@ -186,29 +186,27 @@ def test_disturbed_multirotor_adds_the_force_and_its_lever_torque():
 
 
 def test_report_table_marks_each_controller_and_saturation():
-    """The make-sim table (integrations/rotorpy/report.py) from synthetic results: one row per
-    vehicle and scenario, the drag feedforward only flown on the circle (the same law where
-    r' = 0), the numbers in the units the docs read, a saturated flight counted."""
+    """The make-sim table (integrations/rotorpy/report.py) from synthetic results of the
+    report's own flights (jobs_of): one row per vehicle and scenario, the drag feedforward only
+    flown on the circle (the same law where r' = 0), the numbers in the units the docs read, a
+    saturated flight counted, a flight left out marked."""
     from vtolgen.integrations.rotorpy import report as R
     res = []
-    for v in R.VEHICLES:
-        for s in F.SCENARIOS:
-            kinds = R.CONTROLLERS + (("vtolgen-drag", "vtolgen-drag-model")
-                                     if s == "circle-drag" else ())
-            for c in kinds:
-                m = {"err_10s_m": 0.2, "err_final_m": 3e-3 if c != "se3" else 2e-8,
-                     "time_to_1cm_s": 7.04 if c != "se3" else None,
-                     "saturated_samples_after_1s": 5 if (v, s, c) == ("crazyflie", "far-start",
-                                                                        "se3") else 0,
-                     "completed": True, "t_end": 30.0}
-                res.append({"vehicle": v, "scenario": s, "controller": c, "metrics": m,
-                            "exit": "done"})
+    for v, s, c, _ in R.jobs_of(30.0):
+        m = {"err_10s_m": 0.2, "err_final_m": 3e-3 if c != "se3" else 2e-8,
+             "time_to_1cm_s": 7.04 if c != "se3" else None,
+             "saturated_samples_after_1s": 5 if (v, s, c) == ("crazyflie", "far-start",
+                                                                "se3") else 0,
+             "completed": True, "t_end": 30.0}
+        res.append({"vehicle": v, "scenario": s, "controller": c, "metrics": m, "exit": "done"})
     lines = R.table(res, 30.0).splitlines()
     assert len(lines) == 2 + len(R.VEHICLES) * len(F.SCENARIOS)
     hover = next(x for x in lines if "crazyflie" in x and "hover" in x)
-    assert "= vtolgen (r' = 0)" in hover and "20 cm / 3 mm / 7.0 s" in hover
-    assert "not flown" in hover and "2e-08 m / —" in hover
+    assert "= vtolgen (r' = 0)" in hover and hover.count("20 cm / 3 mm / 7.0 s") == 2
+    assert "2e-08 m / —" in hover and "not flown" not in hover
     far = next(x for x in lines if "crazyflie" in x and "2 m away" in x)
-    assert far.endswith("| 0 / = / — / 5 |")
+    assert far.endswith("| 0 / = / 0 / 5 |")
+    partial = R.table([r for r in res if r["controller"] != "vtolgen-drag-model"], 30.0)
+    assert "not flown" in next(x for x in partial.splitlines() if "hover" in x)
     circle = next(x for x in lines if "crazyflie" in x and "circle" in x)
     assert circle.count("20 cm / 3 mm / 7.0 s") == 3 and circle.endswith("| 0 / 0 / 0 / 0 |")

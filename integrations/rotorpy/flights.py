@@ -134,7 +134,8 @@ def metrics(t, e, w_cmd, qp, duration):
     late = t > 1.0
     sat = (w_cmd[late] > qp["rotor_speed_max"]) | (w_cmd[late] < qp["rotor_speed_min"])
     complete = bool(len(t) and t[-1] >= duration - 1e-6)
-    return {"err_10s_m": at(10.0), "err_final_m": float(e[-1]), "time_to_1cm_s": t1cm,
+    return {"err_10s_m": at(10.0), "err_20s_m": at(20.0), "err_final_m": float(e[-1]),
+            "time_to_1cm_s": t1cm,
             "saturated_samples_after_1s": int(np.sum(np.any(sat, axis=1))),
             "max_err_last_5s_m": float(np.max(e[t >= t[-1] - 5.0])),
             "completed": complete, "t_end": float(t[-1])}

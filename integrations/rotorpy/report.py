@@ -4,8 +4,8 @@ Flies every scenario of flights.py on rotorpy's crazyflie and hummingbird (their
 time constants, aerodynamics on, 500 Hz) with vtolgen (configs/crazyflie.toml,
 configs/hummingbird.toml) and with rotorpy's SE3Control (its shipped gains), and the circle
 also with vtolgen plus the drag feedforward extension (on the hover references r' = 0, so that
-controller is the plain one, bit for bit, and is not flown again) and with the drag extension
-in the design model (docs/drag-extension.md; flown on the circle only), 30 s each, in
+controller is the plain one, bit for bit, and is not flown again), and every scenario with the
+drag extension in the design model (docs/drag-extension.md), 30 s each, in
 `--jobs` worker processes; writes results.json, comparison.md and rotorpy-comparison.png to
 --out and, with --update-docs, the table and the plot into docs/simulation.md (between the
 rotorpy markers) and docs/img/.
@@ -55,10 +55,16 @@ def _one(job):
             "t": r["t"][::step].tolist(), "err": r["err"][::step].tolist()}
 
 
+def jobs_of(duration):
+    """The flights: every scenario with vtolgen, the drag in the design model and SE3Control;
+    the circle also with the drag feedforward (the plain law where r' = 0)."""
+    work = [(v, s, c, duration) for v in VEHICLES for s in F.SCENARIOS
+            for c in CONTROLLERS + ("vtolgen-drag-model",)]
+    return work + [(v, "circle-drag", "vtolgen-drag", duration) for v in VEHICLES]
+
+
 def run_all(duration, jobs):
-    work = [(v, s, c, duration) for v in VEHICLES for s in F.SCENARIOS for c in CONTROLLERS]
-    work += [(v, "circle-drag", c, duration) for v in VEHICLES
-             for c in ("vtolgen-drag", "vtolgen-drag-model")]
+    work = jobs_of(duration)
     if jobs > 1:
         with ProcessPoolExecutor(jobs) as ex:
             return list(ex.map(_one, work))
