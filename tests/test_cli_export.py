@@ -138,7 +138,6 @@ def test_bad_config_is_named(tmp_path):
 def test_function_form_writes_the_macro_numbers(tmp_path, limits):
     """`--function NAME [--plant]`: the same literals, in the same struct order, as
     VTOLGEN_EXPORT_RT_PARAMS (one writer), and NAME_plant only with --plant."""
-    import re
     text = DEFAULT_CONFIG.read_text()
     if limits:
         text = text.replace("\n[gains]", MOTORS + "\n[gains]", 1)

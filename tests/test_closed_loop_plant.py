@@ -2,7 +2,6 @@
 plant against a matrix transcription and against derive's rotation, RK4's order and a
 conservation law, the trajectories' derivatives against finite differences, and their
 Assumption 1 bounds."""
-import math
 
 import casadi as ca
 import numpy as np
@@ -31,7 +30,7 @@ def test_rotation_matches_derive(rng=np.random.default_rng(0)):
 
 def rates_matrix_form(pp, x, T, u):
     """(3)-(6) written with matrices, independently of verify/closed_loop/plant.py's scalar code."""
-    p, v, q, w = x[0:3], x[3:6], x[6:10], x[10:13]
+    v, q, w = x[3:6], x[6:10], x[10:13]
     q0, qv = q[0], q[1:4]
     R = np.eye(3) + 2 * S(qv) @ S(qv) - 2 * q0 * S(qv)
     z = np.array([0.0, 0.0, 1.0])

@@ -83,7 +83,6 @@ def test_what_psi_means(cfg, sym, heading_cases):
     body x axis differs from psi by at most pi/2 - 2 atan(sqrt(cos tilt)), with equality
     approached at some headings (the twist is not the projected heading, by design)."""
     inputs, s, par = sym
-    ref = inputs["ref"][1]
     g = inputs["par"][1]["gravity"]
     Qd, Qp = s["Q_d"], s["Q_p"]
     f = fn(sym, [Qd, quat_mul_2(quat_inv(Qp), Qd), g * Z_HAT - s["u_t"] * (rot_R(Qd).T @ Z_HAT)

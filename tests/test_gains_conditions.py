@@ -87,7 +87,7 @@ def test_58_59_are_attained_by_an_explicit_admissible_point(thm):
     v, b = thm.values, thm.bounds
     Kp = G.K_p_35(v)
     U, s, Vt = np.linalg.svd(Kp)
-    u1, v1 = U[:, 0], Vt[0]
+    u1 = U[:, 0]
     rho1 = v["delta_a"] + v["k_theta"] + v["eps_alpha"][0]   # theta1_hat's margin
     Kv = v["kv"] + v["k_theta"]
     # direction of u1 chosen with a non-positive z component so that z^T r'' <= delta_rz holds

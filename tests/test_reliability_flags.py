@@ -8,7 +8,6 @@ of mk/reliability.mk; docs/reliability.md reports them.
 import re
 import shutil
 import subprocess
-from pathlib import Path
 
 import numpy as np
 import pytest

@@ -194,7 +194,7 @@ def run_bench(cfg, settings, log=None):
     res["accuracy_presets"] = preset_accuracy(cfg, settings)
     log("bench: where the float error comes from (the replay of the generated controller)")
     res["float_sources"] = presets_sources(settings, TARGET_FLOAT_ERR)
-    n_b, heading_b, drag_b, diagonal_b = generation_build()
+    _, heading_b, drag_b, diagonal_b = generation_build()
     if heading_b and not drag_b and not diagonal_b:   # the committed generation's form
         res["variants"] = measure_variants(cfg, settings,
                                            dump_outputs(bins["generated/controller/double"]), log)
@@ -294,9 +294,11 @@ def shortfall_reason(target, res):
         for k, v in var.items():
             parts.append(f"{v['label']}: {v[key]:.0f}")
         structural = {k: v for k, v in var.items() if k != "headings"}
-        return ("measured: " + "; ".join(parts) + "; what would be needed: "
-                + (" or ".join(v["label"] for v in structural.values() if v[key] <= _limit(target, key))
-                   or "more than either structural variant") + " meets it")
+        meets = [v["label"] for v in structural.values() if v[key] <= _limit(target, key)]
+        need = (" or ".join(meets) + " meets it" if meets else
+                "more than the structural variants measured" if structural else
+                "not measured in this run (the variants are measured on the committed generation)")
+        return "measured: " + "; ".join(parts) + "; what would be needed: " + need
     return None
 
 
@@ -319,7 +321,7 @@ def float_reason(res):
     return (f"measured (replay of the float build, bit for bit): at the worst state of {worst_key} "
             f"{w['arithmetic']:.1e} from the float arithmetic and {w['constants']:.1e} from the "
             f"constants stored in float; its largest single rounding is {top['what']} "
-            f"({top['error']:.1e} alone); exact arithmetic with float constants stays below "
+            f"({top['error']:.1e} alone); exact arithmetic with float constants is at most "
             f"{floor[1]['constants_floor']['error']:.1e} on every preset ({floor[0]}); what would be "
             f"needed: " + (f"at most {ops} of the {w['operations']} operations in extended precision "
                            f"(double-float) bring every preset to <= {TARGET_FLOAT_ERR:g}"

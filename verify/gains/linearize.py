@@ -49,7 +49,7 @@ import numpy as np
 
 from vtolgen.derive import chain
 from vtolgen.derive.params import CONFIG, derived_constants
-from vtolgen.derive.so3 import S, Z_HAT, quat_dot_5, quat_inv, quat_mul_2, rot_R
+from vtolgen.derive.so3 import Z_HAT, quat_dot_5, quat_mul_2, rot_R
 
 # the linearized state (chart coordinates): group name, size, unit, what it is
 GROUPS = [("p", 3, "m", "position"), ("v", 3, "m/s", "velocity"),

@@ -68,9 +68,9 @@ def run(args):
               f"--generated DIR to the commands that run the C", file=sys.stderr)
         return 2
     if diagonal and Path(args.out).resolve() == Path(GENERATED).resolve():
-        print(f"vtolgen generate: --diagonal specialises the step for diagonal matrices; the "
-              f"committed generated/ is the general build: pass --out DIR, then --generated DIR "
-              f"to the commands that run the C", file=sys.stderr)
+        print("vtolgen generate: --diagonal specialises the step for diagonal matrices; the "
+              "committed generated/ is the general build: pass --out DIR, then --generated DIR "
+              "to the commands that run the C", file=sys.stderr)
         return 2
     if args.check:
         d = diff_against(args.out, generate.render(cfg.n, drag=drag, diagonal=diagonal))
