@@ -65,7 +65,7 @@ def test_one_rounding_per_column(replay):
     one = fe.stack_cases([case], pfd)
     ref = replay.run(one, "double")
     y = replay.run(one, "double", round_nodes=np.array([replay.ops[j]]))
-    assert fe._rel_err(y, ref, "torque")[0] == con[j]
+    assert fe.errors(y, ref)[fe.NAMES.index("torque"), 0] == con[j]
 
 
 def test_preset_sources_reach_their_target_or_say_so(replay):

@@ -29,6 +29,7 @@ import numpy as np
 from vtolgen.derive import chain
 from vtolgen.derive.codegen import field_accessor
 
+from vtolgen.verify.bindings.backends import fieldwise_rel_err
 from vtolgen.verify.bench.accuracy import _rounded, step_library
 from vtolgen.verify.bench.impls import OUT
 
@@ -156,12 +157,15 @@ def as_double_build_sees(par_float, layout):
     return p
 
 
-def _rel_err(y, ref, output):
-    """Norm-wise relative error of one output, per column of y (ref: one column or as many)."""
-    o, size = OUT.offsets[output], OUT.by_name[output].size
-    ref = ref.reshape(ref.shape[0], -1)
-    scale = np.max(np.abs(ref[o:o + size]), axis=0)
-    return np.max(np.abs(y[o:o + size] - ref[o:o + size]), axis=0) / scale
+NAMES = [f.name for f in OUT.fields]
+
+
+def errors(y, ref):
+    """Outputs x columns: fieldwise_rel_err of each column of y against ref (as many columns,
+    or one for all)."""
+    ref = np.broadcast_to(ref.reshape(ref.shape[0], -1), y.shape)
+    e = fieldwise_rel_err(y, ref)
+    return np.array([e[name] for name in NAMES])
 
 
 def contributions(rep, case, par_double, output):
@@ -171,7 +175,7 @@ def contributions(rep, case, par_double, output):
     one = stack_cases([case], par_double)
     ref = rep.run(one, "double")
     many = [np.repeat(a, len(rep.ops), axis=1) for a in one]
-    return _rel_err(rep.run(many, "double", round_nodes=rep.ops), ref, output)
+    return errors(rep.run(many, "double", round_nodes=rep.ops), ref)[NAMES.index(output)]
 
 
 @functools.lru_cache(maxsize=4)
@@ -243,16 +247,16 @@ def constants_attribution(rep, case, par_double, par_float, output, top=3):
     cols = stack_cases([case] * layout.size, par_double)
     idx = np.arange(layout.size)
     cols[3][idx, idx] = pf[idx]            # column j: constant j as the float build stores it
-    err = _rel_err(rep.run(cols, "double"), ref, output)
+    err = errors(rep.run(cols, "double"), ref)[NAMES.index(output)]
     names = [f"{f.name}[{i}]" if f.size > 1 else f.name for f in layout.fields for i in range(f.size)]
     return [(names[j], float(err[j])) for j in np.argsort(-err)[:top] if err[j] > 0]
 
 
+_OP_NAMES = {getattr(ca, n): n[3:].lower() for n in dir(ca) if n.startswith("OP_")}
+
+
 def _op_name(op):
-    for name in dir(ca):
-        if name.startswith("OP_") and getattr(ca, name) == op:
-            return name[3:].lower()
-    return str(op)
+    return _OP_NAMES.get(op, str(op))
 
 
 def carry_until(rep, rs, pf, pfd, exact, target, per_state=10, worst_states=5, cap=800):
@@ -260,18 +264,16 @@ def carry_until(rep, rs, pf, pfd, exact, target, per_state=10, worst_states=5, c
     of the `worst_states` worst states of the current float replay, until its worst error over
     the states rs is <= target, or `cap` operations are carried, or nothing is left to add.
     Returns [(operations carried, worst error)] from none carried on."""
-    names = [fl.name for fl in OUT.fields]
     keep, path = set(), []
     while True:
-        y = rep.run(stack_cases(rs, pf), "float", double_nodes=keep)
-        err = np.array([_rel_err(y, exact, nm) for nm in names])
+        err = errors(rep.run(stack_cases(rs, pf), "float", double_nodes=keep), exact)
         per = err.max(axis=0)
         path.append((len(keep), float(per.max())))
         if per.max() <= target or len(keep) >= cap:
             return path
         added = 0
         for i in np.argsort(-per)[:worst_states]:
-            o = names[int(np.argmax(err[:, i]))]
+            o = NAMES[int(np.argmax(err[:, i]))]
             ranked = [int(rep.ops[j]) for j in np.argsort(-contributions(rep, rs[int(i)], pfd, o))]
             new = [n for n in ranked if n not in keep][:per_state]
             keep.update(new)
@@ -303,25 +305,23 @@ def preset_sources(rep, build, cfg, states, target, top=3):
     pfd = as_double_build_sees(pf, layout)
     y_float = rep.run(stack_cases(rs, pf), "float")
     y_const = rep.run(stack_cases(rs, pfd), "double")      # exact arithmetic, float constants
-    names = [fl.name for fl in OUT.fields]
-    err = np.array([_rel_err(c_float, exact, nm) for nm in names])     # outputs x states
-    err_const = np.array([_rel_err(y_const, exact, nm) for nm in names])
+    err = errors(c_float, exact)                # outputs x states
+    err_const = errors(y_const, exact)
     per_state = err.max(axis=0)
-    order = np.argsort(-per_state)
-    w = int(order[0])
-    out_w = names[int(np.argmax(err[:, w]))]
+    w = int(np.argmax(per_state))
+    out_w = NAMES[int(np.argmax(err[:, w]))]
     res = {"states": len(rs), "float_worst": float(per_state[w]), "state": w, "output": out_w,
            "replay_bitwise": bool(np.array_equal(y_float, c_float))}
     if not res["replay_bitwise"]:
         return res
-    res["constants"] = float(_rel_err(y_const[:, [w]], exact[:, w], out_w)[0])
-    res["arithmetic"] = float(_rel_err(y_float[:, [w]], y_const[:, w], out_w)[0])
+    res["constants"] = float(err_const[NAMES.index(out_w), w])
+    res["arithmetic"] = float(errors(y_float[:, [w]], y_const[:, w])[NAMES.index(out_w), 0])
     contrib = contributions(rep, rs[w], pfd, out_w)
     rows = [{"error": float(contrib[j]), "what": describe(rep, int(rep.ops[j]), rs[w], pfd, build)}
             for j in np.argsort(-contrib)[:top]]
     res["roundings"] = rows
     fw = int(np.argmax(err_const.max(axis=0)))
-    out_f = names[int(np.argmax(err_const[:, fw]))]
+    out_f = NAMES[int(np.argmax(err_const[:, fw]))]
     res["constants_floor"] = {"error": float(err_const[:, fw].max()), "state": fw, "output": out_f,
                               "by_constant": constants_attribution(rep, rs[fw], d.par, pf, out_f)}
     res["carried"] = carry_until(rep, rs, pf, pfd, exact, target)

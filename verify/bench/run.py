@@ -247,12 +247,15 @@ def targets(res):
                                   + (" with runtime gains" if runtime_only else ", gains baked included"),
                         "value": table(best) / gen,
                         "unit": f"x (fewest of the peers, {IMPLS[best].label}: {table(best):.0f}, / generated)",
-                        "met": gen < table(best), "peer_value": table(best)})
+                        "met": gen < table(best), "peer_value": table(best),
+                        "shortfall": isa.lower()})
     for target, limit in (("controller", TARGET_CYCLES_CONTROLLER), ("runtime", TARGET_CYCLES_RUNTIME)):
         v = arm[f"generated/{target}"]["cycles_lower_bound"] - arm["null/controller"]["cycles_lower_bound"]
         out.append({"target": f"Cortex-M4F cycle lower bound <= {limit} per "
                               + ("controller step" if target == "controller" else "runtime step"),
-                    "value": v, "unit": "cycles (net of the harness)", "met": v <= limit})
+                    "value": v, "unit": "cycles (net of the harness)", "met": v <= limit,
+                    # the controller's shortfall is read on the variants (controllers only)
+                    **({"shortfall": "cycles"} if target == "controller" else {})})
     out.append({"target": "zero double operations in the float build",
                 "value": len(double_ops) + dyn_double, "unit": "double symbols referenced + executed",
                 "met": not double_ops and dyn_double == 0})
@@ -261,7 +264,7 @@ def targets(res):
     ferr = worst_preset[1]["float_worst"]
     out.append({"target": f"float error <= {TARGET_FLOAT_ERR:g} for every output, every preset of configs/",
                 "value": ferr, "unit": f"worst norm-wise relative error (preset {worst_preset[0]})",
-                "met": ferr <= TARGET_FLOAT_ERR})
+                "met": ferr <= TARGET_FLOAT_ERR, "shortfall": "float"})
     for t in out:
         if not t["met"]:
             t["reason"] = shortfall_reason(t, res)
@@ -278,11 +281,10 @@ def shortfall_reason(target, res):
     """For a target not met: its measured reason and what would be needed, from this run's
     own measurements (the variants, the instruction mix, the float error's sources)."""
     var = {k: v for k, v in res.get("variants", {}).items() if "skipped" not in v}
-    t = target["target"]
-    if t.startswith("float error"):
+    key = target.get("shortfall")   # what the reading is: float, cycles, x86, thumb, or none
+    if key == "float":
         return float_reason(res)
-    if "cycle lower bound" in t or "instructions per step than every peer" in t:
-        key = "cycles" if "cycle" in t else ("x86" if "x86" in t else "thumb")
+    if key in ("cycles", "x86", "thumb"):
         a = res["arm"]["generated/controller"]
         dyn = a["dynamic"]
         parts = []
@@ -291,7 +293,7 @@ def shortfall_reason(target, res):
             parts.append(f"{a['net']:.0f} Thumb instructions ({dyn['vldr'] + dyn['vstr']:.0f} of them "
                          f"FPU loads and stores) + 13 more for each of the {divs:.0f} divisions and "
                          f"square roots (14 cycles each)")
-        for k, v in var.items():
+        for v in var.values():
             parts.append(f"{v['label']}: {v[key]:.0f}")
         structural = {k: v for k, v in var.items() if k != "headings"}
         meets = [v["label"] for v in structural.values() if v[key] <= _limit(target, key)]

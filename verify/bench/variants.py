@@ -18,7 +18,8 @@ the paper's chain and the heading extension give the same numbers).
 """
 import numpy as np
 
-from vtolgen.derive.generate import DIAGONAL_CONFIG, render
+from vtolgen.derive.generate import render
+from vtolgen.validation import off_diagonal
 from vtolgen.verify.bench.host import dump_outputs, host_callgrind
 from vtolgen.verify.bench.impls import (BENCH_DIR, IMPLS, BenchError, Builder, generated_dir,
                                         use_generated, _write_if_changed)
@@ -31,13 +32,6 @@ VARIANTS = {   # name: (label, render() arguments or None for the measured gener
 }
 
 
-def diagonal_config(cfg):
-    """Whether every DIAGONAL_CONFIG matrix of cfg is diagonal."""
-    v = cfg.values
-    return all(not np.any(np.asarray(v[name]) - np.diag(np.diag(np.asarray(v[name]))))
-               for name in DIAGONAL_CONFIG)
-
-
 def measure_variants(cfg, settings, reference_outputs, log=lambda msg: None):
     """{name: {label, x86, thumb, cycles}} (controller, net of the harness) of each variant
     that applies to cfg; reference_outputs: the generated double controller's outputs at the
@@ -46,7 +40,7 @@ def measure_variants(cfg, settings, reference_outputs, log=lambda msg: None):
     from vtolgen.verify.bench.accuracy import step_library
     out, saved = {}, generated_dir()
     for name, (label, kw, headings) in VARIANTS.items():
-        if name == "diagonal" and not diagonal_config(cfg):
+        if name == "diagonal" and off_diagonal(cfg) is not None:
             out[name] = {"label": label, "skipped": "the config's matrices are not diagonal"}
             continue
         log(f"bench: variant {name}: measuring")

@@ -106,11 +106,15 @@ def make_backend(cfg, backend="c", precision="double", generated=None):
 
 def fieldwise_rel_err(y, ref, layout=chain.STEP_OUTPUTS):
     """Per field of `layout`: ||y - ref||_inf / ||ref||_inf (norm-wise relative error) of two flat
-    vectors; the one comparison the tests and the bench use."""
+    vectors (a float each), or of two (size x columns) arrays column by column (an array each:
+    one column per state); the one comparison the tests and the bench use."""
+    y, ref = np.asarray(y, np.float64), np.asarray(ref, np.float64)
     out = {}
     for f in layout.fields:
         o = layout.offsets[f.name]
-        d = float(np.max(np.abs(y[o:o + f.size] - ref[o:o + f.size])))
-        s = float(np.max(np.abs(ref[o:o + f.size])))
-        out[f.name] = d / s if s > 0 else (0.0 if d == 0 else float("inf"))
+        d = np.max(np.abs(y[o:o + f.size] - ref[o:o + f.size]), axis=0)
+        s = np.max(np.abs(ref[o:o + f.size]), axis=0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            e = np.where(s > 0, d / s, np.where(d == 0, 0.0, np.inf))
+        out[f.name] = float(e) if e.ndim == 0 else e
     return out
