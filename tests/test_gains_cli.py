@@ -162,3 +162,25 @@ def test_toml_of_writes_the_projection_margins_as_given(tmp_path):
         p = tmp_path / name
         p.write_text(text)
         assert np.array_equal(config_mod.load(p).values["eps_alpha"], cfg.values["eps_alpha"])
+
+
+def test_tune_reports_a_start_outside_the_limits():
+    """--tune says, before the seeds run, whether the start satisfies the limits it keeps: the
+    Crazyflie preset's gains have a worst-case thrust of 0.574 N, above the motor box's 0.435 N
+    the tuner takes by default (thrust.max), within the rotors' full 0.575 N (--max-thrust)."""
+    from vtolgen.commands.gains import start_report
+    from vtolgen.verify.gains.tuning import Limits, gains_of
+    cfg = config_mod.load(CONFIGS / "crazyflie.toml")
+    lim = Limits.default_for(cfg)
+    line = start_report(cfg, gains_of(cfg), "practical", lim)
+    assert "NOT within the limits: thrust.max" in line and "--max-thrust" in line
+    lim.max_thrust = 0.575
+    line = start_report(cfg, gains_of(cfg), "practical", lim)
+    assert "within the limits" in line and "NOT" not in line
+
+
+def test_tune_refuses_no_seeds():
+    for bad in ("0", "-1"):
+        with pytest.raises(SystemExit, match="--seeds: expected a whole number >= 1"):
+            main(["gains", "--config", str(CONFIGS / "crazyflie.toml"), "--tune", "practical",
+                  "--seeds", bad])

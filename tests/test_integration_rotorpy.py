@@ -210,3 +210,22 @@ def test_report_table_marks_each_controller_and_saturation():
     assert "not flown" in next(x for x in partial.splitlines() if "hover" in x)
     circle = next(x for x in lines if "crazyflie" in x and "circle" in x)
     assert circle.count("20 cm / 3 mm / 7.0 s") == 3 and circle.endswith("| 0 / 0 / 0 / 0 |")
+
+
+@pytest.mark.parametrize("vehicle", ["crazyflie", "hummingbird"])
+def test_comparison_flights_satisfy_the_presets_assumptions(vehicle):
+    """Every reference and disturbance the comparison flies (flights.py, 30 s) stays inside the
+    bounds its preset declares: Assumption 1 (||r''|| <= delta_r, z^T r'' < delta_rz, z down in
+    NED) and Assumption 2 (||F_d|| / m < delta_a, eps_M ||F_d|| < delta_b)."""
+    cfg = config_mod.load(CONFIGS / f"{vehicle}.toml")
+    qp = F.vehicle_params(vehicle)
+    d_r, d_rz = cfg.bounds["delta_r"], cfg.bounds["delta_rz"]
+    d_a, d_b = cfg.values["delta_a"], cfg.values["delta_b"]
+    for name in F.SCENARIOS:
+        traj, _, force, eps_M = F.scenario(name, qp, cfg)
+        acc = np.array([traj.update(t)["x_ddot"] for t in np.linspace(0.0, 30.0, 1501)])
+        down = -acc[:, 2]                         # NED z^T r'' from ENU
+        assert np.max(np.linalg.norm(acc, axis=1)) <= d_r, (name, "delta_r")
+        assert np.max(down) < d_rz, (name, "delta_rz")
+        assert np.linalg.norm(force) / qp["mass"] < d_a, (name, "delta_a")
+        assert eps_M * np.linalg.norm(force) < d_b, (name, "delta_b")

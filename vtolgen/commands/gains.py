@@ -308,8 +308,23 @@ def print_sampled(an, out):
                   f"channel that destabilizes it)\n")
 
 
+def start_report(cfg, gains, mode, lim):
+    """One line on the search's start: its slowest time constant and whether it satisfies the
+    limits the search keeps (a start tuned under other limits is infeasible, and the search
+    leaves it: say so, with the limits it fails, before the seeds run)."""
+    from vtolgen.verify.gains.tuning import evaluate
+    c = evaluate(cfg, gains, mode, lim, simulate=False)
+    tc = f"slowest time constant {1 / c.sigma:.4g} s" if c.sigma > 0 else "not decaying"
+    if c.cond_violation == 0:
+        return f"  start: {tc}, within the limits\n"
+    return (f"  start: {tc}, NOT within the limits: {', '.join(c.failing)} (the search moves away "
+            f"from it; a limit the start was tuned under can be given, e.g. --max-thrust N)\n")
+
+
 def run_tune(cfg, args, out):
-    from vtolgen.verify.gains.tuning import Limits, config_with, similarity_start, tune
+    from vtolgen.verify.gains.tuning import Limits, config_with, gains_of, similarity_start, tune
+    if not args.seeds >= 1:
+        raise SystemExit(f"--seeds: expected a whole number >= 1, got {args.seeds}")
     lim = Limits.default_for(cfg)
     model = loop_model(cfg, args)
     lim.loop = model if model.rate is not None else None
@@ -350,6 +365,7 @@ def run_tune(cfg, args, out):
     if args.start == "similar":
         ref = DEFAULT_CONFIG if args.tune == "practical" else DEFAULT_CONFIG.parent / "theorem.toml"
         start = similarity_start(cfg, config_mod.load(ref))
+    out.write(start_report(cfg, start or gains_of(cfg), args.tune, lim))
     best = None
     for seed in range(args.seeds):
         try:
