@@ -229,3 +229,31 @@ def test_comparison_flights_satisfy_the_presets_assumptions(vehicle):
         assert np.max(down) < d_rz, (name, "delta_rz")
         assert np.linalg.norm(force) / qp["mass"] < d_a, (name, "delta_a")
         assert eps_M * np.linalg.norm(force) < d_b, (name, "delta_b")
+
+
+def test_matched_se3_has_the_presets_position_stiffness():
+    """se3-matched: rotorpy's SE3Control with kp_pos = K_p = k1 Gamma_v^-1 and kd_pos = K_v =
+    k_v + k_theta of the config, its attitude gains untouched."""
+    cfg = config_mod.load(CONFIGS / "hummingbird.toml")
+    qp = F.vehicle_params("hummingbird")
+    c = F.make_controller("se3-matched", qp, cfg)
+    own = F.make_controller("se3", qp, cfg)
+    v = cfg.values
+    gv = np.asarray(v["Gamma_v"], float).reshape(3, 3)
+    np.testing.assert_allclose(c.kp_pos, v["k1"] / np.diag(gv), rtol=1e-15)
+    np.testing.assert_allclose(c.kd_pos, v["kv"] + v["k_theta"], rtol=1e-15)
+    assert c.kp_att == own.kp_att and c.kd_att == own.kd_att
+    assert not np.allclose(c.kp_pos, own.kp_pos)
+
+
+def test_floor_of_finds_where_an_error_stays_low():
+    t = np.arange(10.0)
+    e = np.array([1.0, 1e-3, 1e-16, 2e-15, 3e-16, 1e-16, 5e-16, 2e-16, 4e-16, 1e-16])
+    assert F.floor_of(t, e) == (4.0, 1e-16, 2.5e-16, 5e-16)
+    assert F.floor_of(t, np.r_[e[:-1], 2e-15]) is None
+    assert F.floor_of(t, np.full(10, 1e-17))[0] == 0.0
+    from vtolgen.integrations.rotorpy import report as R
+    res = [{"vehicle": "hummingbird", "scenario": "far-start", "controller": "se3",
+            "t": t.tolist(), "err": e.tolist(), "metrics": {"t_end": 9.0}}]
+    line = R.floor_table(res).splitlines()[-1]
+    assert line == "| hummingbird, far-start | se3 | 9 s | 4.0 s | 1e-16 / 2.5e-16 / 5e-16 m |"

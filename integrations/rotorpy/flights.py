@@ -13,7 +13,8 @@ vehicle's default motor time constant; controller at the simulation rate, 500 Hz
 Controllers: vtolgen (the paper's controller, C runtime), vtolgen-drag (the same with the drag
 feedforward extension of controller.py, D from rotorpy's rotor drag coefficients:
 rotor_drag), vtolgen-drag-model (the drag extension in the design model, same D, its own
-generated build: docs/drag-extension.md), se3 (rotorpy's SE3Control with its shipped gains).
+generated build: docs/drag-extension.md), se3 (rotorpy's SE3Control with its shipped gains),
+se3-matched (SE3Control with the config's position stiffness: matched_se3).
 Metrics: the position error at 10 s and at the end, the time after which it stays below 1 cm,
 and the samples after the first second whose commanded rotor speeds leave the vehicle's range
 (rotor_speed_min .. rotor_speed_max): a saturated command.
@@ -88,6 +89,30 @@ def drag_build_folder(n):
     return drag_build(n)
 
 
+def matched_se3(qp, cfg):
+    """rotorpy's SE3Control with its position gains set to the config's translational gains
+    (kp_pos = K_p = k1 Gamma_v^-1 per axis, kd_pos = K_v = k_v + k_theta): the position
+    stiffness of vtolgen's loop in rotorpy's controller, to compare the floors the errors reach
+    (report --floor); its attitude gains stay rotorpy's."""
+    c = SE3Control(qp)
+    gv = np.asarray(cfg.values["Gamma_v"], dtype=float).reshape(3, 3)
+    c.kp_pos = float(cfg.values["k1"]) * np.diag(np.linalg.inv(gv))
+    c.kd_pos = np.full(3, float(cfg.values["kv"]) + float(cfg.values["k_theta"]))
+    return c
+
+
+def floor_of(t, e, level=1e-15):
+    """The floor an error series settles on: (the time after which it stays below `level`,
+    then its min, median and max), or None when it does not end below `level`."""
+    t, e = np.asarray(t, float), np.asarray(e, float)
+    above = np.nonzero(~(e < level))[0]
+    i = 0 if above.size == 0 else int(above[-1]) + 1
+    if i >= len(e):
+        return None
+    rest = e[i:]
+    return float(t[i]), float(rest.min()), float(np.median(rest)), float(rest.max())
+
+
 def make_controller(kind, qp, cfg):
     if kind == "vtolgen":
         return VtolgenController(cfg, qp)
@@ -97,8 +122,10 @@ def make_controller(kind, qp, cfg):
         return VtolgenController(cfg, qp, drag=rotor_drag(qp), drag_mode="model")
     if kind == "se3":
         return SE3Control(qp)
-    raise ValueError(f"unknown controller {kind!r} (vtolgen, vtolgen-drag, vtolgen-drag-model "
-                     f"or se3)")
+    if kind == "se3-matched":
+        return matched_se3(qp, cfg)
+    raise ValueError(f"unknown controller {kind!r} (vtolgen, vtolgen-drag, vtolgen-drag-model, "
+                     f"se3 or se3-matched)")
 
 
 def fly(vehicle, scen, kind, cfg, duration=30.0, rate=500.0):

@@ -12,6 +12,11 @@ rotorpy markers) and docs/img/.
 
     python -m vtolgen.integrations.rotorpy.report --out out/rotorpy [--duration 30]
         [--jobs 2] [--update-docs] [--plot-only]
+    python -m vtolgen.integrations.rotorpy.report --floor [--out out/rotorpy]
+
+--floor flies the Hummingbird's far start on until the errors stop decaying, and writes when
+each stays below 1e-15 m and where it sits then (floor.md): the floors the 30 s numbers of
+the far start compare (docs/simulation.md).
 
 results.json keeps the metrics and the error series (downsampled to at most 3000 samples per
 flight); --plot-only redraws the table and the plot from it without flying again.
@@ -41,7 +46,7 @@ LABEL = {"hover-force": "hover, constant force + lever torque",
          "circle-drag": "circle 1 m, 0.2 Hz, drag", "far-start": "start 2 m away"}
 
 
-def _one(job):
+def _one(job, downsample=True):
     vehicle, scen, kind, duration = job
     try:
         os.nice(5)
@@ -49,7 +54,7 @@ def _one(job):
         pass
     cfg = config_mod.load(CONFIGS / f"{vehicle}.toml")
     r = F.fly(vehicle, scen, kind, cfg, duration=duration)
-    step = max(1, len(r["t"]) // 3000)
+    step = max(1, len(r["t"]) // 3000) if downsample else 1
     return {"vehicle": vehicle, "scenario": scen, "controller": kind, "exit": r["exit"],
             "metrics": r["metrics"], "wall_s": r["wall_s"],
             "t": r["t"][::step].tolist(), "err": r["err"][::step].tolist()}
@@ -61,6 +66,36 @@ def jobs_of(duration):
     work = [(v, s, c, duration) for v in VEHICLES for s in F.SCENARIOS
             for c in CONTROLLERS + ("vtolgen-drag-model",)]
     return work + [(v, "circle-drag", "vtolgen-drag", duration) for v in VEHICLES]
+
+
+# --floor: the far start flown on until the errors stop decaying (docs/simulation.md)
+FLOOR_FLIGHTS = (("hummingbird", "far-start", "vtolgen-drag-model", 45.0),
+                 ("hummingbird", "far-start", "se3", 45.0),
+                 ("hummingbird", "far-start", "se3-matched", 80.0))
+FLOOR_LEVEL = 1e-15   # m: "at the floor" = below this for the rest of the flight
+
+
+def floor_table(res):
+    """Markdown: per flight, when the error stays below FLOOR_LEVEL and what it does after."""
+    rows = ["| vehicle, scenario | controller | flight | stays below 1e-15 m after | then: min / median / max |",
+            "|---|---|---|---|---|"]
+    for r in res:
+        f = F.floor_of(r["t"], r["err"], FLOOR_LEVEL)
+        after = ("not within the flight" if f is None else
+                 f"{f[0]:.1f} s | {f[1]:.2g} / {f[2]:.2g} / {f[3]:.2g} m")
+        if f is None:
+            after += " | —"
+        rows.append(f"| {r['vehicle']}, {r['scenario']} | {r['controller']} | "
+                    f"{r['metrics']['t_end']:.0f} s | {after} |")
+    return "\n".join(rows)
+
+
+def run_floor(jobs):
+    work = list(FLOOR_FLIGHTS)
+    if jobs > 1:
+        with ProcessPoolExecutor(jobs) as ex:
+            return list(ex.map(_one, work, [False] * len(work)))
+    return [_one(w, False) for w in work]
 
 
 def run_all(duration, jobs):
@@ -155,11 +190,21 @@ def main(argv=None):
     p.add_argument("--update-docs", action="store_true")
     p.add_argument("--plot-only", action="store_true",
                    help="redraw from --out/results.json instead of flying")
+    p.add_argument("--floor", action="store_true",
+                   help="instead: fly the Hummingbird's far start on to the floating-point floor "
+                        "(vtolgen with the design-model drag and SE3Control 45 s, SE3Control "
+                        "with the preset's position stiffness 80 s; about 4 minutes) and write "
+                        "floor.md")
     a = p.parse_args(argv)
     if not (a.duration > 1 and a.jobs >= 1):
         p.error("--duration must be > 1 s and --jobs >= 1")
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
+    if a.floor:
+        md = floor_table(run_floor(a.jobs))
+        (out / "floor.md").write_text(md + "\n")
+        print(md)
+        return 0
     if a.plot_only:
         try:
             res = json.loads((out / "results.json").read_text())
