@@ -155,3 +155,37 @@ def test_analyze_reports_the_slowest_mode(thm):
     assert s["time_constant"] == pytest.approx(1 / s["decay_rate"], rel=1e-12)
     assert sum(s["participation"].values()) == pytest.approx(1.0, rel=1e-12)
     assert s["lives_in"] and not a["unstable"]
+
+
+def test_hover_plateau_is_the_weak_mode():
+    """The few-nanometre position error a hover under a tilting disturbance levels off at (the
+    Hummingbird preset in rotorpy and in the design model alike) is the weak mode's: its modal
+    amplitude at 30 s, times its right eigenvector, gives the position error of the nonlinear
+    design model (RK4 from rest, estimates zero) to a fraction of a percent; the mode lives in
+    theta2_hat, theta3_hat with a yaw error and decays at ~3e-6 1/s, so the error stays. Under a
+    vertical force the hover is level, there is no weak mode, and the error reaches rounding."""
+    hb = config_mod.load(CONFIGS / "hummingbird.toml")
+    dt, T = 0.002, 30.0
+    xq0 = np.zeros(L.N_QUAT)
+    xq0[6] = 1.0
+    P = L.GROUP_SLICES
+    theta_a = L.disturbance(hb)[0:3]
+    for dist in (L.disturbance(hb), np.r_[0.0, 0.0, np.linalg.norm(theta_a), np.zeros(3)]):
+        A, _, (xq_eq, Q_eq, ref, d, _) = L.jacobian_at_hover(hb, dist)
+        m = L.modes(A, L.state_scales(hb))
+        X = L.simulate(hb, xq0, d, ref, dt, int(round(T / dt)))
+        dy = L.chart_of(X[-1], Q_eq)[0] - L.chart_of(xq_eq, Q_eq)[0]
+        p_err = dy[P["p"]]
+        if dist[0] == 0.0:
+            assert m["n_weak"] == 0
+            assert np.linalg.norm(p_err) < 1e-12
+            continue
+        (k,) = np.where(m["weak"])[0]
+        a = m["W"][k] @ dy
+        pred = np.real(m["V"][:, k] * a)
+        assert np.linalg.norm(p_err) > 1e-10          # a plateau, far above rounding
+        np.testing.assert_allclose(p_err, pred[P["p"]], rtol=1e-2, atol=1e-2 * np.linalg.norm(p_err))
+        # its attitude part is a yaw error (body z of the chart), the rest of eps is rounding
+        assert abs(dy[P["eps"]][2]) > 1e3 * np.linalg.norm(dy[P["eps"]][0:2])
+        np.testing.assert_allclose(dy[P["eps"]][2], pred[P["eps"]][2], rtol=1e-2)
+        assert 0 < -m["eigenvalues"][k].real < 1e-5
