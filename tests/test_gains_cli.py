@@ -184,3 +184,50 @@ def test_tune_refuses_no_seeds():
         with pytest.raises(SystemExit, match="--seeds: expected a whole number >= 1"):
             main(["gains", "--config", str(CONFIGS / "crazyflie.toml"), "--tune", "practical",
                   "--seeds", bad])
+
+
+def test_binding_limits_name_the_active_limits():
+    """tuning.binding_limits: each free gain moved by 10 % up and down; the limits the moves
+    break are the active ones. Made active by construction on the Hummingbird preset: (59)
+    with a slack of 0.5 % of g (its relative margin 2.5 % against the tuner's 2 %), then the
+    thrust limit 0.5 % above the worst-case thrust m u_t_bar of (58). The moves that break each
+    are those whose increase of the bound, from its formula, exceeds the slack."""
+    import dataclasses
+    from vtolgen.commands.gains import binding_report
+    hb = config_mod.load(CONFIGS / "hummingbird.toml")
+    v = hb.values
+    g = v["gravity"]
+    lim = T.Limits.default_for(hb)
+    slack59 = (lim.margin + 0.005) * g
+    b = dict(hb.bounds, delta_rz=hb.bounds["delta_rz"] + (g - G.mu_d3_bar_59(hb)) - slack59)
+    cfg = dataclasses.replace(hb, bounds=b)
+    assert (g - G.mu_d3_bar_59(cfg)) / g == pytest.approx(lim.margin + 0.005, rel=1e-12)
+    gains = T.gains_of(cfg)
+    charge = {"kp": 1.0, "kv": 1.0, "k_theta": 2.0}   # coefficients in (58) and (59)
+    for max_thrust, key, slack in ((1e3, "59", slack59 - lim.margin * g),
+                                   (1.005 * v["mass"] * G.u_t_bar(cfg), "thrust.max",
+                                    0.005 * G.u_t_bar(cfg))):
+        lim = dataclasses.replace(lim, max_thrust=max_thrust)
+        best = T.evaluate(cfg, gains, "practical", lim)
+        assert best.feasible
+        r = T.binding_limits(cfg, best, "practical", lim)
+        expect = {f"{k} up" for k, c in charge.items() if 0.1 * c * gains[k] > slack}
+        assert expect and set(r["binding"][key]) == expect
+        if key == "59":
+            assert "thrust.max" not in r["binding"]
+        text = binding_report(r)
+        assert f"{key} (" in text and ("best feasible move" in text or "no feasible move" in text)
+    assert "no limit" in binding_report({"binding": {}, "best_move": None})
+    assert "no feasible move" in binding_report({"binding": {}, "best_move": None})
+
+
+def test_tune_report_with_a_loop_model_is_json():
+    """--tune --json on a config with a loop model ([runtime] rate_hz, motors) wrote nothing
+    and crashed on the loop model inside the limits; the report's limits serialize now."""
+    from vtolgen.commands.gains import _finite, _json_default
+    lim = T.Limits.default_for(config_mod.load(CONFIGS / "crazyflie.toml"))
+    assert lim.loop is not None
+    back = json.loads(json.dumps(_finite({"limits": lim.__dict__}), allow_nan=False,
+                                 default=_json_default))
+    assert back["limits"]["loop"] == {"rate": lim.loop.rate, "motor_tau": lim.loop.motor_tau,
+                                      "delay": lim.loop.delay}

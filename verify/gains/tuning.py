@@ -42,6 +42,8 @@ candidate that would improve on the best so far. [vehicle], [plant], [bounds] an
 (delta_a, delta_b: what the user knows of the disturbance; the margins eps_alpha, one per
 estimate, delta_alpha, n) are the user's and are kept; the conditions read the margin of
 theta1_hat, eps_alpha[0], the one (58)-(59) use (verify/gains/conditions.py).
+After the search, binding_limits names the limits that hold the result: those that a 10 % move
+of a single gain breaks.
 """
 import math
 from dataclasses import dataclass, field
@@ -491,3 +493,27 @@ def relax(cfg, best, start, mode, limits, keep=0.995, tries=6, log=None, free=FR
     if log:
         log(f"relaxed toward the start: sigma {best.sigma:.4g} (tau {1 / best.sigma:.3g} s)")
     return best, evals
+
+
+def binding_limits(cfg, best, mode, limits, step=0.1, free=FREE):
+    """What stops the search at `best`: each free gain moved alone by the factor (1 + step) up
+    and down, each move evaluated in full (conditions, loop, manoeuvre). Returns
+    {"binding": {limit: [moves that break it]}, "best_move": (move, relative gain in sigma) of
+    the best feasible move or None}; a move is "kp up" / "kp down". The limits a small move
+    breaks are the active ones at `best`: what a faster loop would have to relax (the relax
+    pass leaves `best` up to 0.5 % below a local optimum, so a feasible move may gain that)."""
+    binding, best_move = {}, None
+    for k in free:
+        for word, f in (("up", 1 + step), ("down", 1 / (1 + step))):
+            c = evaluate(cfg, dict(best.gains, **{k: best.gains[k] * f}), mode, limits,
+                         simulate=False)
+            if c.cond_violation == 0:
+                simulate_limits(cfg, c, limits)
+            move = f"{k} {word}"
+            if not c.feasible:
+                for key in c.failing:
+                    binding.setdefault(key, []).append(move)
+            elif best_move is None or c.sigma > best_move[2]:
+                best_move = (move, c.sigma / best.sigma - 1, c.sigma)
+    return {"binding": binding,
+            "best_move": None if best_move is None else best_move[:2]}

@@ -11,6 +11,7 @@ margin, pass/fail, kind), the eps_q the tool chose, and the hover linearization
 (verify/gains/linearize.py: eigenvalues, neutral directions, the slowest mode's time constant and
 the states it lives in). --strict exits 1 when a condition, lemma or limit fails.
 """
+import dataclasses
 import json
 import math
 import sys
@@ -321,8 +322,24 @@ def start_report(cfg, gains, mode, lim):
             f"from it; a limit the start was tuned under can be given, e.g. --max-thrust N)\n")
 
 
+def binding_report(bind, step=0.1):
+    """The lines on what binds at the tuned point (tuning.binding_limits)."""
+    f = f"x{1 + step:g} and /{1 + step:g}"
+    if not bind["binding"]:
+        s = f"  what binds (each free gain {f} from the best): no limit\n"
+    else:
+        s = (f"  what binds (each free gain {f} from the best; the limits a move breaks): "
+             + "; ".join(f"{key} ({', '.join(moves)})" for key, moves in bind["binding"].items())
+             + "\n")
+    if bind["best_move"] is None:
+        return s + "  no feasible move\n"
+    move, gain = bind["best_move"]
+    return s + f"  best feasible move: {move}, {100 * gain:+.2f} % in the objective\n"
+
+
 def run_tune(cfg, args, out):
-    from vtolgen.verify.gains.tuning import Limits, config_with, gains_of, similarity_start, tune
+    from vtolgen.verify.gains.tuning import (FREE, Limits, binding_limits, config_with,
+                                             gains_of, similarity_start, tune)
     if not args.seeds >= 1:
         raise SystemExit(f"--seeds: expected a whole number >= 1, got {args.seeds}")
     lim = Limits.default_for(cfg)
@@ -382,12 +399,16 @@ def run_tune(cfg, args, out):
     out.write("  best gains: " + ", ".join(f"{k} = {v:.4g}" for k, v in best.gains.items()) + "\n")
     out.write(f"  manoeuvre peaks: thrust {best.peak_thrust:.4g} N, torque "
               f"{np.round(best.peak_torque, 4).tolist()} N m\n")
+    free = [k for k in FREE if k not in fixed]
+    bind = binding_limits(cfg, best, args.tune, lim, free=free)
+    out.write(binding_report(bind))
     if args.write:
         Path(args.write).write_text(toml_of(tuned))
         out.write(f"  wrote {args.write}\n")
     return tuned, {"mode": args.tune, "gains": best.gains, "feasible": best.feasible,
                    "time_constant": 1 / best.sigma, "limits": lim.__dict__,
-                   "peak_thrust": best.peak_thrust, "peak_torque": best.peak_torque}
+                   "peak_thrust": best.peak_thrust, "peak_torque": best.peak_torque,
+                   "binding": bind["binding"], "best_move": bind["best_move"]}
 
 
 def run(args):
@@ -489,4 +510,6 @@ def _json_default(o):
         return o.tolist()
     if isinstance(o, tuple):
         return list(o)
+    if dataclasses.is_dataclass(o) and not isinstance(o, type):
+        return dataclasses.asdict(o)   # the tuner's loop model in its limits
     raise TypeError(type(o))
