@@ -231,3 +231,33 @@ def test_tune_report_with_a_loop_model_is_json():
                                  default=_json_default))
     assert back["limits"]["loop"] == {"rate": lim.loop.rate, "motor_tau": lim.loop.motor_tau,
                                       "delay": lim.loop.delay}
+
+
+def test_tune_limits_take_the_margin_options_and_refuse_bad_ones():
+    """--min-gain-margin / --min-phase-margin set the sampled-loop robustness the tuner keeps
+    (defaults x2 and 30 deg); bad values, margins without a loop model, and a thrust limit
+    that is not a positive number are refused with the option named."""
+    import argparse
+    from vtolgen.commands import gains as cmd
+
+    def args_of(*argv):
+        p = argparse.ArgumentParser()
+        cmd.add_arguments(p)
+        return p.parse_args(["--tune", "practical", *argv])
+
+    cf = config_mod.load(CONFIGS / "crazyflie.toml")
+    lim = cmd.tune_limits(cf, args_of())
+    assert (lim.min_gain_margin, lim.min_phase_margin_deg) == (2.0, 30.0)
+    lim = cmd.tune_limits(cf, args_of("--min-gain-margin", "1.5", "--min-phase-margin", "20"))
+    assert (lim.min_gain_margin, lim.min_phase_margin_deg) == (1.5, 20.0)
+    for bad, msg in ((["--min-gain-margin", "1"], "--min-gain-margin: expected a factor > 1"),
+                     (["--min-gain-margin", "nan"], "--min-gain-margin: expected"),
+                     (["--min-phase-margin", "90"], "--min-phase-margin: expected degrees"),
+                     (["--min-phase-margin", "-1"], "--min-phase-margin: expected degrees")):
+        with pytest.raises(SystemExit, match=msg):
+            cmd.tune_limits(cf, args_of(*bad))
+    with pytest.raises(SystemExit, match="margins are those of the sampled loop"):
+        cmd.tune_limits(config_mod.load(DEFAULT_CONFIG), args_of("--min-phase-margin", "20"))
+    for bad in ("-1", "0", "inf", "nan"):
+        with pytest.raises(SystemExit, match="--max-thrust: expected a positive number"):
+            main(["gains", "--config", str(CONFIGS / "crazyflie.toml"), "--max-thrust", bad])

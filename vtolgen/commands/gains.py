@@ -61,6 +61,12 @@ def add_arguments(p):
                         "gamma_theta1, gamma_theta2, gamma_theta3)")
     p.add_argument("--max-rate", type=float, metavar="R",
                    help="with --tune: fastest closed-loop mode allowed, 1/s (default 25)")
+    p.add_argument("--min-gain-margin", type=float, metavar="K",
+                   help="with --tune and a loop model: every channel stays stable with its gain "
+                        "x K and / K (default 2, 6 dB; > 1)")
+    p.add_argument("--min-phase-margin", type=float, metavar="DEG",
+                   help="with --tune and a loop model: every channel stays stable with DEG of "
+                        "extra phase lag (default 30; 0 <= DEG < 90)")
     p.add_argument("--write", metavar="FILE", help="with --tune: write the tuned config to FILE")
     p.add_argument("--rate", type=float, metavar="HZ",
                    help="control rate of the sampled-loop analysis (default: [runtime] rate_hz "
@@ -337,11 +343,10 @@ def binding_report(bind, step=0.1):
     return s + f"  best feasible move: {move}, {100 * gain:+.2f} % in the objective\n"
 
 
-def run_tune(cfg, args, out):
-    from vtolgen.verify.gains.tuning import (FREE, Limits, binding_limits, config_with,
-                                             gains_of, similarity_start, tune)
-    if not args.seeds >= 1:
-        raise SystemExit(f"--seeds: expected a whole number >= 1, got {args.seeds}")
+def tune_limits(cfg, args):
+    """The limits --tune keeps: the config's (tuning.Limits.default_for) with the options
+    given; a bad option value is refused with the option named (SystemExit)."""
+    from vtolgen.verify.gains.tuning import Limits
     lim = Limits.default_for(cfg)
     model = loop_model(cfg, args)
     lim.loop = model if model.rate is not None else None
@@ -353,7 +358,21 @@ def run_tune(cfg, args, out):
         if not args.max_rate > 0:
             raise SystemExit(f"--max-rate: expected a positive number, got {args.max_rate}")
         lim.max_rate = args.max_rate
-    fixed = tuple(x.strip() for x in args.fixed.split(",") if x.strip()) if args.fixed else ()
+    for name, val, ok, what in (
+            ("--min-gain-margin", args.min_gain_margin, lambda x: x > 1, "a factor > 1"),
+            ("--min-phase-margin", args.min_phase_margin, lambda x: 0 <= x < 90,
+             "degrees, 0 <= DEG < 90")):
+        if val is None:
+            continue
+        if not (math.isfinite(val) and ok(val)):
+            raise SystemExit(f"{name}: expected {what}, got {val:g}")
+        if lim.loop is None:
+            raise SystemExit(f"{name}: the margins are those of the sampled loop; give a control "
+                             f"rate ([runtime] rate_hz or --rate)")
+    if args.min_gain_margin is not None:
+        lim.min_gain_margin = args.min_gain_margin
+    if args.min_phase_margin is not None:
+        lim.min_phase_margin_deg = args.min_phase_margin
     if args.max_torque:
         try:
             lim.max_torque = tuple(float(x) for x in args.max_torque.split(","))
@@ -361,6 +380,23 @@ def run_tune(cfg, args, out):
         except (ValueError, AssertionError):
             raise SystemExit(f"--max-torque: expected three positive numbers X,Y,Z, got "
                              f"{args.max_torque!r}") from None
+    if args.objective == "drag-circle":
+        try:
+            lim.drag = tuple(float(x) for x in (args.drag or "").split(","))
+            assert len(lim.drag) == 3 and all(x >= 0 and math.isfinite(x) for x in lim.drag)
+        except (ValueError, AssertionError):
+            raise SystemExit(f"--drag: expected three numbers >= 0 DX,DY,DZ (1/s), got "
+                             f"{args.drag!r}") from None
+    return lim
+
+
+def run_tune(cfg, args, out):
+    from vtolgen.verify.gains.tuning import (FREE, binding_limits, config_with, gains_of,
+                                             similarity_start, tune)
+    if not args.seeds >= 1:
+        raise SystemExit(f"--seeds: expected a whole number >= 1, got {args.seeds}")
+    lim = tune_limits(cfg, args)
+    fixed = tuple(x.strip() for x in args.fixed.split(",") if x.strip()) if args.fixed else ()
     rate = f"{lim.max_rate:g} 1/s" if lim.max_rate else "none"
     out.write(f"tuning ({args.tune}) with limits: thrust {lim.max_thrust:.4g} N, torque "
               f"{[float(f'{t:.4g}') for t in lim.max_torque]} N m ({lim.source}), fastest "
@@ -369,13 +405,7 @@ def run_tune(cfg, args, out):
     if lim.loop is not None:
         out.write(f"  in the model: {lim.loop.describe()}; every channel keeps gain margin "
                   f"x{lim.min_gain_margin:g} and phase margin {lim.min_phase_margin_deg:g} deg\n")
-    if args.objective == "drag-circle":
-        try:
-            lim.drag = tuple(float(x) for x in (args.drag or "").split(","))
-            assert len(lim.drag) == 3 and all(x >= 0 and math.isfinite(x) for x in lim.drag)
-        except (ValueError, AssertionError):
-            raise SystemExit(f"--drag: expected three numbers >= 0 DX,DY,DZ (1/s), got "
-                             f"{args.drag!r}") from None
+    if lim.drag is not None:
         out.write(f"  objective: the predicted circle error under the drag {list(lim.drag)} 1/s "
                   f"(decay rate kept >= {lim.min_decay:g} 1/s)\n")
     start = None
@@ -420,6 +450,8 @@ def run(args):
     except (config_mod.ConfigError, validation.ValidationError) as e:
         print(f"vtolgen gains: {e}", file=sys.stderr)
         return 2
+    if args.max_thrust is not None and not (math.isfinite(args.max_thrust) and args.max_thrust > 0):
+        raise SystemExit(f"--max-thrust: expected a positive number of N, got {args.max_thrust:g}")
     report = {"config": str(args.config)}
     if args.tune:
         cfg, report["tuning"] = run_tune(cfg, args, out)
