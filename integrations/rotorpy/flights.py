@@ -94,10 +94,10 @@ def matched_se3(qp, cfg):
     (kp_pos = K_p = k1 Gamma_v^-1 per axis, kd_pos = K_v = k_v + k_theta): the position
     stiffness of vtolgen's loop in rotorpy's controller, to compare the floors the errors reach
     (report --floor); its attitude gains stay rotorpy's."""
+    from vtolgen.verify.gains.conditions import K_p_35, K_v_35
     c = SE3Control(qp)
-    gv = np.asarray(cfg.values["Gamma_v"], dtype=float).reshape(3, 3)
-    c.kp_pos = float(cfg.values["k1"]) * np.diag(np.linalg.inv(gv))
-    c.kd_pos = np.full(3, float(cfg.values["kv"]) + float(cfg.values["k_theta"]))
+    c.kp_pos = np.diag(K_p_35(cfg.values)).copy()
+    c.kd_pos = np.full(3, float(K_v_35(cfg.values)))
     return c
 
 

@@ -90,20 +90,20 @@ def floor_table(res):
     return "\n".join(rows)
 
 
-def run_floor(jobs):
-    work = list(FLOOR_FLIGHTS)
+def fly_all(work, jobs, downsample=True):
+    """The flights of `work` (see _one), in `jobs` worker processes."""
     if jobs > 1:
         with ProcessPoolExecutor(jobs) as ex:
-            return list(ex.map(_one, work, [False] * len(work)))
-    return [_one(w, False) for w in work]
+            return list(ex.map(_one, work, [downsample] * len(work)))
+    return [_one(w, downsample) for w in work]
+
+
+def run_floor(jobs):
+    return fly_all(list(FLOOR_FLIGHTS), jobs, downsample=False)
 
 
 def run_all(duration, jobs):
-    work = jobs_of(duration)
-    if jobs > 1:
-        with ProcessPoolExecutor(jobs) as ex:
-            return list(ex.map(_one, work))
-    return [_one(w) for w in work]
+    return fly_all(jobs_of(duration), jobs)
 
 
 def _mm(x):

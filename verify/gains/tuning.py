@@ -502,18 +502,16 @@ def binding_limits(cfg, best, mode, limits, step=0.1, free=FREE):
     the best feasible move or None}; a move is "kp up" / "kp down". The limits a small move
     breaks are the active ones at `best`: what a faster loop would have to relax (the relax
     pass leaves `best` up to 0.5 % below a local optimum, so a feasible move may gain that)."""
-    binding, best_move = {}, None
+    binding, best_move, best_sigma = {}, None, -math.inf
     for k in free:
         for word, f in (("up", 1 + step), ("down", 1 / (1 + step))):
-            c = evaluate(cfg, dict(best.gains, **{k: best.gains[k] * f}), mode, limits,
-                         simulate=False)
-            if c.cond_violation == 0:
-                simulate_limits(cfg, c, limits)
+            # best=None: the manoeuvre runs whenever the conditions hold
+            c = evaluate(cfg, dict(best.gains, **{k: best.gains[k] * f}), mode, limits)
             move = f"{k} {word}"
             if not c.feasible:
                 for key in c.failing:
                     binding.setdefault(key, []).append(move)
-            elif best_move is None or c.sigma > best_move[2]:
-                best_move = (move, c.sigma / best.sigma - 1, c.sigma)
+            elif c.sigma > best_sigma:
+                best_move, best_sigma = move, c.sigma
     return {"binding": binding,
-            "best_move": None if best_move is None else best_move[:2]}
+            "best_move": None if best_move is None else (best_move, best_sigma / best.sigma - 1)}
