@@ -217,8 +217,8 @@ def test_binding_limits_name_the_active_limits():
             assert "thrust.max" not in r["binding"]
         text = binding_report(r)
         assert f"{key} (" in text and ("best feasible move" in text or "no feasible move" in text)
-    assert "no limit" in binding_report({"binding": {}, "best_move": None})
-    assert "no feasible move" in binding_report({"binding": {}, "best_move": None})
+    assert "no limit" in binding_report({"step": 0.1, "binding": {}, "best_move": None})
+    assert "no feasible move" in binding_report({"step": 0.1, "binding": {}, "best_move": None})
 
 
 def test_tune_report_with_a_loop_model_is_json():

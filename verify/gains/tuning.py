@@ -498,8 +498,8 @@ def relax(cfg, best, start, mode, limits, keep=0.995, tries=6, log=None, free=FR
 def binding_limits(cfg, best, mode, limits, step=0.1, free=FREE):
     """What stops the search at `best`: each free gain moved alone by the factor (1 + step) up
     and down, each move evaluated in full (conditions, loop, manoeuvre). Returns
-    {"binding": {limit: [moves that break it]}, "best_move": (move, relative gain in sigma) of
-    the best feasible move or None}; a move is "kp up" / "kp down". The limits a small move
+    {"step": step, "binding": {limit: [moves that break it]}, "best_move": (move, relative gain
+    in sigma) of the best feasible move or None}; a move is "kp up" / "kp down". The limits a small move
     breaks are the active ones at `best`: what a faster loop would have to relax (the relax
     pass leaves `best` up to 0.5 % below a local optimum, so a feasible move may gain that)."""
     binding, best_move, best_sigma = {}, None, -math.inf
@@ -513,5 +513,5 @@ def binding_limits(cfg, best, mode, limits, step=0.1, free=FREE):
                     binding.setdefault(key, []).append(move)
             elif c.sigma > best_sigma:
                 best_move, best_sigma = move, c.sigma
-    return {"binding": binding,
+    return {"step": step, "binding": binding,
             "best_move": None if best_move is None else (best_move, best_sigma / best.sigma - 1)}

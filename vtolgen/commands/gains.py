@@ -328,9 +328,9 @@ def start_report(cfg, gains, mode, lim):
             f"from it; a limit the start was tuned under can be given, e.g. --max-thrust N)\n")
 
 
-def binding_report(bind, step=0.1):
+def binding_report(bind):
     """The lines on what binds at the tuned point (tuning.binding_limits)."""
-    f = f"x{1 + step:g} and /{1 + step:g}"
+    f = f"x{1 + bind['step']:g} and /{1 + bind['step']:g}"
     if not bind["binding"]:
         s = f"  what binds (each free gain {f} from the best): no limit\n"
     else:
