@@ -135,8 +135,9 @@ def test_sampled_loop_section_and_its_options(tmp_path, capsys):
     assert "sampled loop: stable" in text and "delay margin" in text
     for bad in (["--rate", "-5"], ["--motor-tau", "-0.01", "--rate", "100"],
                 ["--delay", "0.01"]):
-        with pytest.raises(SystemExit, match="rate|time constant|delay"):
-            main(["gains", "--config", str(DEFAULT_CONFIG), *bad])
+        assert main(["gains", "--config", str(DEFAULT_CONFIG), *bad]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("vtolgen gains: ") and any(w in err for w in ("rate", "time constant", "delay"))
 
 
 def test_toml_of_keeps_motors_and_runtime(tmp_path):
@@ -179,11 +180,11 @@ def test_tune_reports_a_start_outside_the_limits():
     assert "within the limits" in line and "NOT" not in line
 
 
-def test_tune_refuses_no_seeds():
+def test_tune_refuses_no_seeds(capsys):
     for bad in ("0", "-1"):
-        with pytest.raises(SystemExit, match="--seeds: expected a whole number >= 1"):
-            main(["gains", "--config", str(CONFIGS / "crazyflie.toml"), "--tune", "practical",
-                  "--seeds", bad])
+        assert main(["gains", "--config", str(CONFIGS / "crazyflie.toml"), "--tune", "practical",
+                     "--seeds", bad]) == 2
+        assert "vtolgen gains: --seeds: expected a whole number >= 1" in capsys.readouterr().err
 
 
 def test_binding_limits_name_the_active_limits():
@@ -233,7 +234,7 @@ def test_tune_report_with_a_loop_model_is_json():
                                       "delay": lim.loop.delay}
 
 
-def test_tune_limits_take_the_margin_options_and_refuse_bad_ones():
+def test_tune_limits_take_the_margin_options_and_refuse_bad_ones(tmp_path, capsys):
     """--min-gain-margin / --min-phase-margin set the sampled-loop robustness the tuner keeps
     (defaults x2 and 30 deg); bad values, margins without a loop model, and a thrust limit
     that is not a positive number are refused with the option named."""
@@ -254,10 +255,16 @@ def test_tune_limits_take_the_margin_options_and_refuse_bad_ones():
                      (["--min-gain-margin", "nan"], "--min-gain-margin: expected"),
                      (["--min-phase-margin", "90"], "--min-phase-margin: expected degrees"),
                      (["--min-phase-margin", "-1"], "--min-phase-margin: expected degrees")):
-        with pytest.raises(SystemExit, match=msg):
+        with pytest.raises(cmd.OptionError, match=msg):
             cmd.tune_limits(cf, args_of(*bad))
-    with pytest.raises(SystemExit, match="margins are those of the sampled loop"):
+    with pytest.raises(cmd.OptionError, match="margins are those of the sampled loop"):
         cmd.tune_limits(config_mod.load(DEFAULT_CONFIG), args_of("--min-phase-margin", "20"))
+    # a bad option exits 2, named, and writes nothing; with --strict too, where 1 means a
+    # failing condition (the Crazyflie's (62)-(63) fail: --strict alone exits 1)
+    js = tmp_path / "g.json"
     for bad in ("-1", "0", "inf", "nan"):
-        with pytest.raises(SystemExit, match="--max-thrust: expected a positive number"):
-            main(["gains", "--config", str(CONFIGS / "crazyflie.toml"), "--max-thrust", bad])
+        assert main(["gains", "--config", str(CONFIGS / "crazyflie.toml"), "--strict",
+                     "--json", str(js), "--max-thrust", bad]) == 2
+        assert "vtolgen gains: --max-thrust: expected a positive number" in capsys.readouterr().err
+        assert not js.exists()
+    assert main(["gains", "--config", str(CONFIGS / "crazyflie.toml"), "--strict"]) == 1

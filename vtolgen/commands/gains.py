@@ -26,6 +26,11 @@ from vtolgen.verify.gains import conditions as G
 from vtolgen.verify.gains import linearize as L
 
 
+class OptionError(ValueError):
+    """A bad option value: `run` prints it named and exits 2, as for a bad config (exit 1 is
+    --strict's failing condition, which a script must be able to tell apart)."""
+
+
 def add_arguments(p):
     p.epilog = ("the table: one row per hypothesis of Theorem 1 (kind condition), per bound "
                 "the proof uses\n(lemma, computed by optimization over the admissible set), "
@@ -33,7 +38,8 @@ def add_arguments(p):
                 "relation and bound as printed, the\nmargin, the margin relative to the "
                 "scale in the note, and the result of the relation.\n"
                 "exit status: 0 done; 1 with --strict when a condition, lemma or limit fails; "
-                "2 a config\nthe runtime refuses (named with its status code).")
+                "2 a config\nthe runtime refuses (named with its status code) or a bad option "
+                "value (named).")
     p.add_argument("--config", default=str(DEFAULT_CONFIG), metavar="FILE",
                    help="vehicle, gains, projection and [plant] disturbance, TOML (default: "
                         "configs/default.toml)")
@@ -282,7 +288,7 @@ def loop_model(cfg, args):
         return LoopModel.from_config(cfg, rate=args.rate, motor_tau=args.motor_tau,
                                      delay=args.delay)
     except ValueError as e:
-        raise SystemExit(f"vtolgen gains: {e}") from None
+        raise OptionError(str(e)) from None
 
 
 def print_sampled(an, out):
@@ -345,7 +351,7 @@ def binding_report(bind):
 
 def tune_limits(cfg, args):
     """The limits --tune keeps: the config's (tuning.Limits.default_for) with the options
-    given; a bad option value is refused with the option named (SystemExit)."""
+    given; a bad option value is refused with the option named (OptionError)."""
     from vtolgen.verify.gains.tuning import Limits
     lim = Limits.default_for(cfg)
     model = loop_model(cfg, args)
@@ -356,7 +362,7 @@ def tune_limits(cfg, args):
         lim.max_thrust = args.max_thrust
     if args.max_rate is not None:
         if not args.max_rate > 0:
-            raise SystemExit(f"--max-rate: expected a positive number, got {args.max_rate}")
+            raise OptionError(f"--max-rate: expected a positive number, got {args.max_rate}")
         lim.max_rate = args.max_rate
     for name, val, ok, what in (
             ("--min-gain-margin", args.min_gain_margin, lambda x: x > 1, "a factor > 1"),
@@ -365,9 +371,9 @@ def tune_limits(cfg, args):
         if val is None:
             continue
         if not (math.isfinite(val) and ok(val)):
-            raise SystemExit(f"{name}: expected {what}, got {val:g}")
+            raise OptionError(f"{name}: expected {what}, got {val:g}")
         if lim.loop is None:
-            raise SystemExit(f"{name}: the margins are those of the sampled loop; give a control "
+            raise OptionError(f"{name}: the margins are those of the sampled loop; give a control "
                              f"rate ([runtime] rate_hz or --rate)")
     if args.min_gain_margin is not None:
         lim.min_gain_margin = args.min_gain_margin
@@ -378,14 +384,14 @@ def tune_limits(cfg, args):
             lim.max_torque = tuple(float(x) for x in args.max_torque.split(","))
             assert len(lim.max_torque) == 3 and all(x > 0 for x in lim.max_torque)
         except (ValueError, AssertionError):
-            raise SystemExit(f"--max-torque: expected three positive numbers X,Y,Z, got "
+            raise OptionError(f"--max-torque: expected three positive numbers X,Y,Z, got "
                              f"{args.max_torque!r}") from None
     if args.objective == "drag-circle":
         try:
             lim.drag = tuple(float(x) for x in (args.drag or "").split(","))
             assert len(lim.drag) == 3 and all(x >= 0 and math.isfinite(x) for x in lim.drag)
         except (ValueError, AssertionError):
-            raise SystemExit(f"--drag: expected three numbers >= 0 DX,DY,DZ (1/s), got "
+            raise OptionError(f"--drag: expected three numbers >= 0 DX,DY,DZ (1/s), got "
                              f"{args.drag!r}") from None
     return lim
 
@@ -394,7 +400,7 @@ def run_tune(cfg, args, out):
     from vtolgen.verify.gains.tuning import (FREE, binding_limits, config_with, gains_of,
                                              similarity_start, tune)
     if not args.seeds >= 1:
-        raise SystemExit(f"--seeds: expected a whole number >= 1, got {args.seeds}")
+        raise OptionError(f"--seeds: expected a whole number >= 1, got {args.seeds}")
     lim = tune_limits(cfg, args)
     fixed = tuple(x.strip() for x in args.fixed.split(",") if x.strip()) if args.fixed else ()
     rate = f"{lim.max_rate:g} 1/s" if lim.max_rate else "none"
@@ -418,7 +424,7 @@ def run_tune(cfg, args, out):
         try:
             b, _, n = tune(cfg, args.tune, lim, seed=seed, fixed=fixed, start=start)
         except ValueError as e:
-            raise SystemExit(f"vtolgen gains --tune: {e}") from None
+            raise OptionError(f"--tune: {e}") from None
         what = (f"predicted circle error {1 / b.sigma:.4g} m" if lim.drag is not None else
                 f"slowest time constant {1 / b.sigma:.4g} s")
         out.write(f"  seed {seed}: {n} evaluations, {what}, "
@@ -450,8 +456,18 @@ def run(args):
     except (config_mod.ConfigError, validation.ValidationError) as e:
         print(f"vtolgen gains: {e}", file=sys.stderr)
         return 2
+    try:
+        return analyse(cfg, args, out)
+    except OptionError as e:
+        print(f"vtolgen gains: {e}", file=sys.stderr)
+        return 2
+
+
+def analyse(cfg, args, out):
+    """Everything `vtolgen gains` prints for a loaded, validated config (OptionError for a bad
+    option value)."""
     if args.max_thrust is not None and not (math.isfinite(args.max_thrust) and args.max_thrust > 0):
-        raise SystemExit(f"--max-thrust: expected a positive number of N, got {args.max_thrust:g}")
+        raise OptionError(f"--max-thrust: expected a positive number of N, got {args.max_thrust:g}")
     report = {"config": str(args.config)}
     if args.tune:
         cfg, report["tuning"] = run_tune(cfg, args, out)
@@ -510,7 +526,7 @@ def run(args):
                 D = [float(x) for x in args.drag.split(",")]
                 assert len(D) == 3 and all(x >= 0 for x in D)
             except (ValueError, AssertionError):
-                raise SystemExit(f"--drag: expected three numbers >= 0, got {args.drag!r}") from None
+                raise OptionError(f"--drag: expected three numbers >= 0, got {args.drag!r}") from None
             e = circle_drag_error(open_loop_blocks(cfg), D, model.motor_tau)
             out.write(f"  1 m circle at 0.2 Hz under the drag {D} 1/s (not known to the "
                       f"controller): predicted error amplitude {e:.4g} m\n")
