@@ -78,6 +78,8 @@ class Config:
     motors: object = None                          # derive.actuators.MotorModel or None
     runtime: dict = field(default_factory=dict)    # [runtime] keys given (dt_max, s)
     drag: object = None                            # drag extension: D (3x3, 1/s) or None
+    # length-unit extension (derive/units.py): the unit, m, the numbers above are in (1: SI)
+    length_unit: float = 1.0
 
     def vector(self):
         """The CONFIG layout as a flat float64 vector (row-major matrices)."""
@@ -108,7 +110,7 @@ class Config:
             else:
                 values[k] = np.asarray(v, dtype=float) if np.ndim(v) else float(v)
         return Config(self.path, values, self.n, dict(self.bounds), dict(self.plant), self.raw,
-                      dict(self.limits), self.motors, dict(self.runtime), drag)
+                      dict(self.limits), self.motors, dict(self.runtime), drag, self.length_unit)
 
 
 def drag_matrix(d):

@@ -257,3 +257,50 @@ def test_floor_of_finds_where_an_error_stays_low():
             "t": t.tolist(), "err": e.tolist(), "metrics": {"t_end": 9.0}}]
     line = R.floor_table(res).splitlines()[-1]
     assert line == "| hummingbird, far-start | se3 | 9 s | 4.0 s | 1e-16 / 2.5e-16 / 5e-16 m |"
+
+
+def test_length_unit_option_in_rotorpy():
+    """length_unit (the length-unit extension): 1 is the SI controller bit for bit; 0.5 flies
+    the far start with widths 0.5 m, 0.5 m/s (the preset's gains: the linear loop unchanged,
+    so the start is slower but converging); a bad unit is refused before anything flies."""
+    cfg = config_mod.load(CONFIGS / "crazyflie.toml")
+    si = F.fly("crazyflie", "far-start", "vtolgen", cfg, duration=1.0)
+    one = F.fly("crazyflie", "far-start", "vtolgen", cfg, duration=1.0, length_unit=1.0)
+    assert np.array_equal(si["x"], one["x"]) and np.array_equal(si["estimates"], one["estimates"])
+    half = F.fly("crazyflie", "far-start", "vtolgen", cfg, duration=3.0, length_unit=0.5)
+    e = half["err"]
+    assert half["metrics"]["completed"] and np.all(np.isfinite(e)) and e[-1] < 0.8 * e[0]
+    assert not np.array_equal(half["x"][:len(si["x"])], si["x"])
+    with pytest.raises(ValueError, match="length_unit: expected a finite number of metres > 0"):
+        VtolgenController(cfg, length_unit=0.0)
+    with pytest.raises(ValueError, match="only for the vtolgen controllers"):
+        F.make_controller("se3", F.vehicle_params("crazyflie"), cfg, length_unit=0.5)
+
+
+def test_length_unit_report_table_and_refusals():
+    """report --length-unit: the tuning line says the unit, the limits and what binds; one row
+    per scenario, the feedforward column the plain law off the circle; a bad unit or limit is
+    refused by the command line (exit 2) before anything is tuned or flown."""
+    from vtolgen.integrations.rotorpy import report as R
+    summary = {"vehicle": "hummingbird", "length_unit": 0.3, "time_constant": 0.414,
+               "feasible": True, "binding": {"59": ["kp up", "kv up"]},
+               "gains_small_signal": {"kp": 8.955}, "peak_thrust": 5.49, "max_thrust": 47.68,
+               "min_gain_margin": 2.0, "min_phase_margin_deg": 30.0}
+    res = [{"scenario": s, "controller": k,
+            "metrics": {"err_10s_m": 4.4e-9, "err_final_m": 8.8e-17, "time_to_1cm_s": 4.5,
+                        "saturated_samples_after_1s": 0}}
+           for s in F.SCENARIOS for k in ("vtolgen", "vtolgen-drag-model", "se3")]
+    lines = R.unit_table(summary, res, 30.0).splitlines()
+    assert "length unit c = 0.3 m" in lines[0] and "binding: 59 (kp up, kv up)" in lines[0]
+    assert "thrust <= 47.68 N, margins x2 / 30 deg" in lines[0] and "kp 8.955" in lines[0]
+    assert len(lines) == 4 + len(F.SCENARIOS)
+    far = next(x for x in lines if "2 m away" in x)
+    assert "= vtolgen (r' = 0)" in far and far.count("4.4e-09 m / 8.8e-17 m / 4.5 s") == 3
+    assert far.endswith("| 0 / = / 0 / 0 |")
+    assert "not flown" in next(x for x in lines if "circle" in x)
+    for bad in (["--length-unit", "0"], ["--length-unit", "nan"],
+                ["--length-unit", "0.3", "--max-thrust", "-1"],
+                ["--length-unit", "0.3", "--min-gain-margin", "1"]):
+        with pytest.raises(SystemExit) as e:
+            R.main(bad)
+        assert e.value.code == 2

@@ -113,13 +113,18 @@ def floor_of(t, e, level=1e-15):
     return float(t[i]), float(rest.min()), float(np.median(rest)), float(rest.max())
 
 
-def make_controller(kind, qp, cfg):
+def make_controller(kind, qp, cfg, length_unit=None):
+    """The controller `kind` for rotorpy's vehicle qp; length_unit: the vtolgen controllers
+    in that unit (the length-unit extension, derive/units.py; None: SI)."""
+    if length_unit is not None and not kind.startswith("vtolgen"):
+        raise ValueError(f"length_unit: only for the vtolgen controllers, not {kind!r}")
     if kind == "vtolgen":
-        return VtolgenController(cfg, qp)
+        return VtolgenController(cfg, qp, length_unit=length_unit)
     if kind == "vtolgen-drag":
-        return VtolgenController(cfg, qp, drag=rotor_drag(qp))
+        return VtolgenController(cfg, qp, drag=rotor_drag(qp), length_unit=length_unit)
     if kind == "vtolgen-drag-model":
-        return VtolgenController(cfg, qp, drag=rotor_drag(qp), drag_mode="model")
+        return VtolgenController(cfg, qp, drag=rotor_drag(qp), drag_mode="model",
+                                 length_unit=length_unit)
     if kind == "se3":
         return SE3Control(qp)
     if kind == "se3-matched":
@@ -128,13 +133,13 @@ def make_controller(kind, qp, cfg):
                      f"se3 or se3-matched)")
 
 
-def fly(vehicle, scen, kind, cfg, duration=30.0, rate=500.0):
-    """One flight; returns the time series and the metrics."""
+def fly(vehicle, scen, kind, cfg, duration=30.0, rate=500.0, length_unit=None):
+    """One flight; returns the time series and the metrics (length_unit: make_controller)."""
     qp = vehicle_params(vehicle)
     traj, init, force, eps_M = scenario(scen, qp, cfg)
     veh = DisturbedMultirotor(qp, force_enu=force, eps_M=eps_M, initial_state=init,
                               control_abstraction="cmd_motor_speeds", aero=True)
-    ctl = make_controller(kind, qp, cfg)
+    ctl = make_controller(kind, qp, cfg, length_unit)
     env = Environment(vehicle=veh, controller=ctl, trajectory=traj, sim_rate=rate,
                       world=None, safety_margin=0.25)
     t0 = time.perf_counter()

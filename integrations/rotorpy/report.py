@@ -13,10 +13,14 @@ rotorpy markers) and docs/img/.
     python -m vtolgen.integrations.rotorpy.report --out out/rotorpy [--duration 30]
         [--jobs 2] [--update-docs] [--plot-only]
     python -m vtolgen.integrations.rotorpy.report --floor [--out out/rotorpy]
+    python -m vtolgen.integrations.rotorpy.report --length-unit C [--vehicle V]
+        [--max-thrust N] [--min-gain-margin K] [--min-phase-margin DEG]
 
 --floor flies the Hummingbird's far start on until the errors stop decaying, and writes when
 each stays below 1e-15 m and where it sits then (floor.md): the floors the 30 s numbers of
-the far start compare (docs/simulation.md).
+the far start compare (docs/simulation.md). --length-unit measures the length-unit extension
+(derive/units.py: the saturation widths C instead of 1 m, 1 m/s): the preset re-tuned in that
+unit with the limits given, every scenario flown with it beside SE3Control (unit-VEHICLE.md).
 
 results.json keeps the metrics and the error series (downsampled to at most 3000 samples per
 flight); --plot-only redraws the table and the plot from it without flying again.
@@ -47,15 +51,19 @@ LABEL = {"hover-force": "hover, constant force + lever torque",
 
 
 def _one(job, downsample=True):
-    vehicle, scen, kind, duration = job
+    """One flight: job = (vehicle, scenario, controller, duration) with the vehicle's preset,
+    or (..., config, length unit) for the length-unit extension (run_unit)."""
+    vehicle, scen, kind, duration, *unit = job
     try:
         os.nice(5)
     except OSError:
         pass
-    cfg = config_mod.load(CONFIGS / f"{vehicle}.toml")
-    r = F.fly(vehicle, scen, kind, cfg, duration=duration)
+    cfg, c = unit if unit else (config_mod.load(CONFIGS / f"{vehicle}.toml"), None)
+    r = F.fly(vehicle, scen, kind, cfg, duration=duration,
+              length_unit=c if kind.startswith("vtolgen") else None)
     step = max(1, len(r["t"]) // 3000) if downsample else 1
     return {"vehicle": vehicle, "scenario": scen, "controller": kind, "exit": r["exit"],
+            "length_unit": c,
             "metrics": r["metrics"], "wall_s": r["wall_s"],
             "t": r["t"][::step].tolist(), "err": r["err"][::step].tolist()}
 
@@ -104,6 +112,65 @@ def run_floor(jobs):
 
 def run_all(duration, jobs):
     return fly_all(jobs_of(duration), jobs)
+
+
+def run_unit(vehicle, c, lim, duration, jobs, seed=0):
+    """The length-unit extension measured (derive/units.py): the vehicle's preset re-tuned in
+    a unit of c metres with the limits `lim` (SI; tuning.tune_in_length_unit), then every
+    scenario flown with it (the paper's law and the design-model drag, in that unit; the
+    circle also with the drag feedforward) beside SE3Control. Returns (tuning summary,
+    results)."""
+    from vtolgen.derive.units import in_length_unit
+    from vtolgen.verify.gains.tuning import binding_limits, tune_in_length_unit
+    cfg = config_mod.load(CONFIGS / f"{vehicle}.toml")
+    tuned, best, tau, peak_thrust, peak_torque = tune_in_length_unit(
+        cfg, c, lim, mode="practical", seed=seed)
+    bind = binding_limits(in_length_unit(cfg, c), best, "practical", lim.in_length_unit(c))
+    summary = {"vehicle": vehicle, "length_unit": c, "time_constant": tau,
+               "binding": bind["binding"],
+               "feasible": best.feasible, "gains_small_signal": best.gains,
+               "peak_thrust": peak_thrust, "peak_torque": peak_torque.tolist(),
+               "max_thrust": lim.max_thrust, "min_gain_margin": lim.min_gain_margin,
+               "min_phase_margin_deg": lim.min_phase_margin_deg}
+    work = []
+    for s in F.SCENARIOS:
+        kinds = ["vtolgen", "vtolgen-drag-model"] + (["vtolgen-drag"] if s == "circle-drag" else [])
+        work += [(vehicle, s, k, duration, tuned, c) for k in kinds]
+        work.append((vehicle, s, "se3", duration))
+    return summary, fly_all(work, jobs)
+
+
+def unit_table(summary, results, duration):
+    """The length-unit measurement as markdown: the tuning line, then one row per scenario."""
+    s = summary
+    g = ", ".join(f"{k} {v:.4g}" for k, v in s["gains_small_signal"].items())
+    binds = "; ".join(f"{k} ({', '.join(v)})" for k, v in s["binding"].items()) or "none"
+    head = (f"{s['vehicle']}, length unit c = {s['length_unit']:g} m (extension: saturation "
+            f"widths c m and c m/s), re-tuned with thrust <= {s['max_thrust']:.4g} N, margins "
+            f"x{s['min_gain_margin']:g} / {s['min_phase_margin_deg']:g} deg: slowest time "
+            f"constant {s['time_constant']:.4g} s ({'feasible' if s['feasible'] else 'NOT feasible'}"
+            f"; binding: {binds}"
+            f"), manoeuvre peak thrust {s['peak_thrust']:.4g} N; gains in the unit c "
+            f"(small-signal): {g}")
+    by = {(r["scenario"], r["controller"]): r["metrics"] for r in results}
+    kinds = ("vtolgen", "vtolgen-drag", "vtolgen-drag-model", "se3")
+    lines = [head, "", "| scenario | vtolgen in the unit c: error at 10 s / at %g s / below 1 cm "
+             "after | + drag feedforward | + drag in the design model | rotorpy SE3Control | "
+             "saturated samples after 1 s |" % duration, "|---|---|---|---|---|---|"]
+    for sc in F.SCENARIOS:
+        cells, sat = [], []
+        for k in kinds:
+            m = by.get((sc, k))
+            if m is None:
+                ff = k == "vtolgen-drag" and sc != "circle-drag"   # the same law where r' = 0
+                cells.append("= vtolgen (r' = 0)" if ff else "not flown")
+                sat.append("=" if ff else "—")
+                continue
+            t1 = "—" if m["time_to_1cm_s"] is None else f"{m['time_to_1cm_s']:.1f} s"
+            cells.append(f"{_mm(m['err_10s_m'])} / {_mm(m['err_final_m'])} / {t1}")
+            sat.append(str(m["saturated_samples_after_1s"]))
+        lines.append(f"| {LABEL[sc]} | {' | '.join(cells)} | {' / '.join(sat)} |")
+    return "\n".join(lines)
 
 
 def _mm(x):
@@ -195,10 +262,46 @@ def main(argv=None):
                         "(vtolgen with the design-model drag and SE3Control 45 s, SE3Control "
                         "with the preset's position stiffness 80 s; about 4 minutes) and write "
                         "floor.md")
+    p.add_argument("--length-unit", type=float, metavar="C",
+                   help="instead: the length-unit extension (saturation widths C m, C m/s; "
+                        "derive/units.py): --vehicle's preset re-tuned in that unit, every "
+                        "scenario flown with it beside SE3Control; writes unit-VEHICLE.md")
+    p.add_argument("--vehicle", choices=VEHICLES, default="crazyflie",
+                   help="with --length-unit (default crazyflie)")
+    p.add_argument("--max-thrust", type=float, metavar="N",
+                   help="with --length-unit: the thrust limit of the search, N (default: the "
+                        "motor box, as vtolgen gains --tune)")
+    p.add_argument("--min-gain-margin", type=float, default=2.0, metavar="K",
+                   help="with --length-unit: the sampled loop's gain margin kept (default 2)")
+    p.add_argument("--min-phase-margin", type=float, default=30.0, metavar="DEG",
+                   help="with --length-unit: the phase margin kept, deg (default 30)")
     a = p.parse_args(argv)
     if not (a.duration > 1 and a.jobs >= 1):
         p.error("--duration must be > 1 s and --jobs >= 1")
     out = Path(a.out)
+    if a.length_unit is not None:
+        from vtolgen.derive.units import check_unit
+        from vtolgen.verify.gains.tuning import Limits
+        try:
+            c = check_unit(a.length_unit, "--length-unit")
+        except ValueError as e:
+            p.error(str(e))
+        if a.max_thrust is not None and not a.max_thrust > 0:
+            p.error(f"--max-thrust: expected a positive number of N, got {a.max_thrust:g}")
+        if not (a.min_gain_margin > 1 and 0 <= a.min_phase_margin < 90):
+            p.error("--min-gain-margin must be > 1 and --min-phase-margin in [0, 90) deg")
+        lim = Limits.default_for(config_mod.load(CONFIGS / f"{a.vehicle}.toml"))
+        if a.max_thrust is not None:
+            lim.max_thrust = a.max_thrust
+        lim.min_gain_margin, lim.min_phase_margin_deg = a.min_gain_margin, a.min_phase_margin
+        summary, res = run_unit(a.vehicle, c, lim, a.duration, a.jobs)
+        md = unit_table(summary, res, a.duration)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / f"unit-{a.vehicle}.md").write_text(md + "\n")
+        (out / f"unit-{a.vehicle}.json").write_text(
+            json.dumps({"summary": summary, "results": res}, default=float) + "\n")
+        print(md)
+        return 0
     out.mkdir(parents=True, exist_ok=True)
     if a.floor:
         md = floor_table(run_floor(a.jobs))

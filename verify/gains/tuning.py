@@ -45,12 +45,13 @@ theta1_hat, eps_alpha[0], the one (58)-(59) use (verify/gains/conditions.py).
 After the search, binding_limits names the limits that hold the result: those that a 10 % move
 of a single gain breaks.
 """
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from vtolgen.derive import chain
+from vtolgen.derive import chain, units
 from vtolgen.derive.actuators import actuator_limits
 from vtolgen.verify.gains import conditions as G
 from vtolgen.verify.gains import linearize as L
@@ -134,7 +135,9 @@ def manoeuvre(cfg, duration=None, dt_max=5e-3, A=None):
     steps = int(math.ceil(T / dt))
     dt = T / steps
     half = math.radians(MANOEUVRE["yaw0_deg"]) / 2
-    xq0 = np.concatenate([MANOEUVRE["p0"], np.zeros(3), [math.cos(half), 0, 0, math.sin(half)],
+    # p0 is in metres: in a config's own length unit (derive/units.py) p0 / unit
+    p0 = np.asarray(MANOEUVRE["p0"], dtype=float) / cfg.length_unit
+    xq0 = np.concatenate([p0, np.zeros(3), [math.cos(half), 0, 0, math.sin(half)],
                           np.zeros(3), np.zeros(9)])
     dist = L.disturbance(cfg)
     ref = np.zeros(chain.REFERENCE.size)  # hover at the origin, heading 0
@@ -177,6 +180,12 @@ class Limits:
     source: str = "generic"           # where the thrust/torque limits came from
     drag: tuple = None                # objective "drag-circle": the drag diagonal, 1/s
     min_decay: float = 0.3            # with drag: the slowest decay rate kept, 1/s
+
+    def in_length_unit(self, c):
+        """These limits for a config in a length unit of c metres (derive/units.py): thrust
+        divided by c, torques by c^2; rates, damping and margins have no length."""
+        return dataclasses.replace(self, max_thrust=self.max_thrust / c,
+                                   max_torque=tuple(t / c ** 2 for t in self.max_torque))
 
     @staticmethod
     def default_for(cfg):
@@ -515,3 +524,20 @@ def binding_limits(cfg, best, mode, limits, step=0.1, free=FREE):
                 best_move, best_sigma = move, c.sigma
     return {"step": step, "binding": binding,
             "best_move": None if best_move is None else (best_move, best_sigma / best.sigma - 1)}
+
+
+# --- the length-unit extension ---------------------------------------------------------------
+
+def tune_in_length_unit(cfg, c, limits, **kw):
+    """The search run in a length unit of c metres (derive/units.py: the saturation widths c,
+    the extension): cfg (SI) and limits (SI) converted, `tune` there (its manoeuvre still
+    starts 1.5 m away, in metres), the result converted back. Returns (the tuned config in SI
+    with the gains for the unit c, the best Candidate (gains in the unit), the slowest time
+    constant, s, the manoeuvre's peak thrust (N) and torques (N m))."""
+    c = units.check_unit(c)
+    cu = units.in_length_unit(cfg, c)
+    best, _, _ = tune(cu, limits=limits.in_length_unit(c), **kw)
+    tuned = units.in_length_unit(config_with(cu, best.gains), 1.0 / c)
+    tuned.length_unit = 1.0
+    return (tuned, best, 1.0 / best.sigma, best.peak_thrust * c,
+            np.asarray(best.peak_torque) * c ** 2)

@@ -1,0 +1,112 @@
+"""The length unit: the paper's controller run in a unit of c metres, which is the
+saturation-width extension (beyond the paper; labelled "length-unit extension"; c = 1 is the
+paper's controller, bit for bit).
+
+The paper's law is dimensionally homogeneous except where a length enters a saturation: z (29)
+and phi (30) take p~ (m) and v~ (m/s) as pure numbers, so their width is 1 m and 1 m/s, and the
+projection ball of theta1_hat, delta_a + k_theta (51), adds a gain's bound k_theta |z| <= 1 to an
+acceleration. Everything else (14)-(70) is homogeneous. Measuring lengths in units of c metres
+(mass and time unchanged) and keeping the small-signal value of every gain therefore changes
+only those places, to
+
+    K_p c z(p~/c), K_v c z(v~/c), phi(./c) where phi(.) was, and delta_a + c k_theta,
+
+the width c instead of 1 (the slope at zero, hence the linearization and every rate the tuner
+computes, unchanged), and the bounds the proof charges the gains with scale with c:
+(58)-(59) and the worst-case thrust carry c (||K_p|| + k_v + 2 k_theta) instead of
+||K_p|| + k_v + 2 k_theta. Theorem 1 in the new unit is Theorem 1; nothing is derived anew. One
+constant is not converted: the smoothing delta_alpha of (26), shared by the three estimates
+whose products theta^T tau have different dimensions, is used as given (any delta_alpha > 0
+serves the proof).
+
+A flight stack flies the extension with the runtime as it is: the config converted by
+`in_length_unit`, positions, velocities and the reference's derivatives divided by c on the way
+in, thrust multiplied by c and torque by c^2 on the way out (`LengthUnit`).
+"""
+import dataclasses
+import math
+
+import numpy as np
+
+# length exponent of each CONFIG field (derive/params.py), its small-signal dimension: the
+# value in the unit c is value / c^e. Accelerations 1, torques and inertias 2, rates 0.
+CONFIG_EXPONENT = {
+    "mass": 0, "gravity": 1, "inertia": 2,
+    "k1": 0, "kv": 0, "k_theta": 0, "Gamma_v": 0,     # K_p = k1 Gamma_v^-1 in 1/s^2, k_v in 1/s
+    "K_q": 0, "K_w": 2, "gamma_q": 2,                 # (56) 1/s; (68) torques
+    "gamma_theta1": 0, "gamma_theta2": 0, "gamma_theta3": 2,
+    "delta_a": 1, "delta_b": 2, "eps_alpha": (1, 1, 2), "delta_alpha": 0,
+}
+DRAG_EXPONENT = 0                                     # the drag extension's D, 1/s
+BOUNDS_EXPONENT = {"delta_r": 1, "delta_rz": 1}
+PLANT_EXPONENT = {"disturbance_force": 1, "eps_M": 1, "lever_arm": 1}
+LIMITS_EXPONENT = {"thrust_min": 1, "thrust_max": 1, "torque_max": 2}   # N, N m
+MOTOR_EXPONENT = {"arm_length": 1, "max_thrust": 1, "yaw_moment_coefficient": 1}
+
+
+def check_unit(c, where="length_unit"):
+    """c: a finite number > 0 (m), or ValueError naming `where`."""
+    if isinstance(c, bool) or not isinstance(c, (int, float)) or not (math.isfinite(c) and c > 0):
+        raise ValueError(f"{where}: expected a finite number of metres > 0, got {c!r}")
+    return float(c)
+
+
+def _scale(x, c, e):
+    return np.asarray(x, dtype=float) / np.power(c, np.asarray(e, dtype=float)) \
+        if np.ndim(x) else float(x) / c ** e
+
+
+def in_length_unit(cfg, c):
+    """The config in a length unit of c metres (a new Config; cfg.length_unit records c):
+    every CONFIG field, [bounds], [plant], explicit limits and [vehicle.motors] divided by
+    c^(length exponent). Applied to a converted config it composes (units multiply)."""
+    c = check_unit(c)
+    out = cfg.replace(**{k: _scale(v, c, CONFIG_EXPONENT[k]) for k, v in cfg.values.items()})
+    out.bounds = {k: _scale(v, c, BOUNDS_EXPONENT[k]) for k, v in cfg.bounds.items()}
+    out.plant = {k: (_scale(v, c, PLANT_EXPONENT[k]) if k in PLANT_EXPONENT else v)
+                 for k, v in cfg.plant.items()}
+    out.limits = {k: _scale(v, c, LIMITS_EXPONENT[k]) for k, v in cfg.limits.items()}
+    if cfg.motors is not None:
+        out.motors = dataclasses.replace(cfg.motors, **{
+            k: getattr(cfg.motors, k) / c for k in MOTOR_EXPONENT})
+    if cfg.drag is not None:
+        out.drag = _scale(cfg.drag, c, DRAG_EXPONENT)
+    out.length_unit = cfg.length_unit * c
+    return out
+
+
+@dataclasses.dataclass(frozen=True)
+class LengthUnit:
+    """The conversions at the runtime's boundary for a unit of c metres (SI outside)."""
+    c: float
+
+    def state_in(self, x):
+        """(p, v, q, omega), 13 numbers: p, v divided by c (q, omega have no length)."""
+        x = np.array(x, dtype=float)
+        x[0:6] /= self.c
+        return x
+
+    def reference_in(self, ref):
+        """(r, r', r'', r''', r'''', psi, psi', psi''), 18 numbers: the 15 of r divided by c."""
+        ref = np.array(ref, dtype=float)
+        ref[0:15] /= self.c
+        return ref
+
+    def thrust_out(self, thrust):
+        return thrust * self.c
+
+    def torque_out(self, torque):
+        return np.asarray(torque, dtype=float) * self.c ** 2
+
+    def estimates_out(self, est):
+        """theta1_hat, theta2_hat (m/s^2) times c, theta3_hat (N m) times c^2: 9 numbers."""
+        est = np.array(est, dtype=float)
+        est[0:6] *= self.c
+        est[6:9] *= self.c ** 2
+        return est
+
+    def estimates_in(self, est):
+        est = np.array(est, dtype=float)
+        est[0:6] /= self.c
+        est[6:9] /= self.c ** 2
+        return est

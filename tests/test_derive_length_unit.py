@@ -1,0 +1,151 @@
+"""The length-unit extension (derive/units.py): the paper's controller in a unit of c metres is
+the controller with saturation widths c; c = 1 is the paper's, bit for bit; the linearization
+does not see the unit; the proof's budgets carry c times the gains."""
+import math
+
+import numpy as np
+import pytest
+
+from vtolgen.paths import CONFIGS
+from vtolgen.derive import chain, config as config_mod, units
+from vtolgen.derive.params import projection_radii
+from vtolgen.verify.bindings.runtime import Runtime
+from vtolgen.verify.gains import conditions as G
+from vtolgen.verify.gains import linearize as L
+from vtolgen.verify.gains import tuning as T
+
+PRESETS = ("default", "crazyflie", "hummingbird")
+
+
+def load(name):
+    return config_mod.load(CONFIGS / f"{name}.toml")
+
+
+def random_point(rng, cfg):
+    """A state near hover and a moving reference (NED), SI."""
+    q = np.array([1.0, *rng.normal(0, 0.1, 3)])
+    x = np.concatenate([rng.normal(0, 0.8, 3), rng.normal(0, 0.8, 3), q / np.linalg.norm(q),
+                        rng.normal(0, 0.3, 3)])
+    ref = np.concatenate([rng.normal(0, 0.5, 3), rng.normal(0, 0.5, 3), rng.normal(0, 0.4, 3),
+                          rng.normal(0, 0.3, 3), rng.normal(0, 0.3, 3), [0.3, 0.1, 0.0]])
+    est = np.concatenate([rng.normal(0, 0.2, 6), rng.normal(0, 0.1 * cfg.values["delta_b"], 3)])
+    return x, ref, est
+
+
+def z(u):
+    return u / math.sqrt(1 + u @ u)
+
+
+@pytest.mark.parametrize("name", PRESETS)
+def test_unit_one_is_the_paper_bit_for_bit(name):
+    cfg = load(name)
+    one = units.in_length_unit(cfg, 1.0)
+    assert np.array_equal(one.vector(), cfg.vector()) and one.length_unit == 1.0
+    assert one.bounds == cfg.bounds and one.motors == cfg.motors and one.limits == cfg.limits
+    rng = np.random.default_rng(1)
+    a, b = Runtime(cfg), Runtime(one)
+    lu = units.LengthUnit(1.0)
+    for _ in range(5):
+        x, ref, est = random_point(rng, cfg)
+        a.estimates, b.estimates = est, lu.estimates_in(est)
+        (sa, ya), (sb, yb) = a.step(x, ref, 0.002), b.step(lu.state_in(x), lu.reference_in(ref), 0.002)
+        assert sa == sb == "OK" and np.array_equal(ya, yb)
+        assert np.array_equal(a.estimates, lu.estimates_out(b.estimates))
+
+
+@pytest.mark.parametrize("c", [0.3, 0.7])
+def test_the_unit_c_is_the_saturation_of_width_c(c):
+    """mu_d (35) of the runtime in the unit c, back in SI, is r'' - theta1_hat - K_p c z(p~/c)
+    - K_v c z(v~/c): the widths c (m, m/s), the slopes K_p, K_v (the small-signal gains)."""
+    cfg = load("crazyflie")
+    rt = Runtime(units.in_length_unit(cfg, c))
+    lu = units.LengthUnit(c)
+    K_p, K_v = G.K_p_35(cfg.values), G.K_v_35(cfg.values)
+    rng = np.random.default_rng(2)
+    worst = 0.0
+    for _ in range(20):
+        x, ref, est = random_point(rng, cfg)
+        rt.estimates = lu.estimates_in(est)
+        mu = c * rt.mu_d(lu.state_in(x), lu.reference_in(ref))
+        pt, vt = x[0:3] - ref[0:3], x[3:6] - ref[3:6]
+        want = ref[6:9] - est[0:3] - K_p @ (c * z(pt / c)) - K_v * (c * z(vt / c))
+        worst = max(worst, np.max(np.abs(mu - want)) / np.max(np.abs(want)))
+    assert worst < 1e-14
+    # and it is not the unit-width law (the test can tell the two apart)
+    rt1 = Runtime(cfg)
+    rt1.estimates = est
+    assert np.max(np.abs(rt1.mu_d(x, ref) - mu)) > 1e-3
+
+
+def test_a_wider_unit_is_refused_by_the_runtime_when_59_breaks():
+    """Widths above 1 charge the gains more: the Crazyflie preset breaks (59) at c = 2.5 (c
+    times its gains plus delta_a + delta_rz exceed g) and the runtime refuses it as it
+    refuses any config that does."""
+    from vtolgen.verify.bindings.runtime import RuntimeInitError
+    cfg = load("crazyflie")
+    cu = units.in_length_unit(cfg, 2.5)
+    assert G.delta_mud(cu) < 0 < G.delta_mud(cfg)
+    with pytest.raises(RuntimeInitError, match="ERR_MU_D3_BAR"):
+        Runtime(cu)
+
+
+@pytest.mark.parametrize("name", ("crazyflie", "hummingbird"))
+def test_the_linearization_does_not_see_the_unit(name):
+    """The slopes are kept, so the hover linearization's eigenvalues (every rate the tuner
+    computes) are those of the SI config."""
+    cfg = load(name)
+    lam = np.sort_complex(np.linalg.eigvals(L.jacobian_at_hover(cfg)[0]))
+    for c in (0.3, 3.0):
+        lc = np.sort_complex(np.linalg.eigvals(L.jacobian_at_hover(units.in_length_unit(cfg, c))[0]))
+        big = np.abs(lam) > 1e-3       # the neutral / weak modes are zero to rounding
+        assert np.allclose(lc[big], lam[big], rtol=1e-8, atol=0)
+
+
+@pytest.mark.parametrize("c", [0.3, 0.5])
+def test_the_budgets_charge_c_times_the_gains(c):
+    """(59), the worst-case thrust and theta1_hat's projection ball of the unit c, in SI:
+    c (gains) + the SI bounds."""
+    cfg = load("hummingbird")
+    v, b = cfg.values, cfg.bounds
+    cu = units.in_length_unit(cfg, c)
+    Kp = G.K_p_35(v)
+    eps = G.eps_alpha_1(v)
+    gains3 = Kp[2, 2] + v["kv"] + 2 * v["k_theta"]
+    assert c * G.mu_d3_bar_59(cu) == pytest.approx(c * gains3 + v["delta_a"] + b["delta_rz"] + eps, rel=1e-13)
+    assert c * cu.values["gravity"] == pytest.approx(v["gravity"], rel=1e-15)
+    gains = np.linalg.norm(Kp, 2) + v["kv"] + 2 * v["k_theta"]
+    assert v["mass"] * c * G.u_t_bar(cu) == pytest.approx(
+        v["mass"] * (v["gravity"] + b["delta_r"] + v["delta_a"] + c * gains + eps), rel=1e-13)
+    assert c * projection_radii(cu.values)[0] == pytest.approx(v["delta_a"] + c * v["k_theta"], rel=1e-14)
+    # (59) holds in the unit c = 0.3 with gains that break it in SI (three times K_p)
+    stiff = cfg.replace(k1=3 * v["k1"])
+    assert G.delta_mud(stiff) < 0 < G.delta_mud(units.in_length_unit(stiff, 0.3))
+
+
+def test_tune_in_length_unit_converts_both_ways():
+    cfg = load("crazyflie")
+    lim = T.Limits.default_for(cfg)
+    lim.max_thrust = 0.575
+    small = dict(samples=8, budget=12, starts=1, es_budget=6, seed=0)
+    # c = 1: the tuner's own result, bit for bit
+    b1, _, _ = T.tune(cfg, "practical", lim, **small)
+    tuned, best, tau, peak_thrust, peak_torque = T.tune_in_length_unit(cfg, 1.0, lim, mode="practical", **small)
+    assert best.gains == b1.gains and tau == 1 / b1.sigma and peak_thrust == b1.peak_thrust
+    # c = 0.3: the SI config holds the unit's small-signal gains, torque gains times c^2
+    c = 0.3
+    tuned, best, tau, peak_thrust, _ = T.tune_in_length_unit(cfg, c, lim, mode="practical", **small)
+    back = T.gains_of(units.in_length_unit(tuned, c))
+    for k, g in best.gains.items():
+        assert back[k] == pytest.approx(g, rel=1e-12), k
+    si = T.gains_of(tuned)
+    assert si["kp"] == pytest.approx(best.gains["kp"], rel=1e-12)
+    assert si["kw_xy"] == pytest.approx(best.gains["kw_xy"] * c * c, rel=1e-12)
+    assert tuned.length_unit == 1.0 and peak_thrust <= lim.max_thrust * (1 + 1e-12)
+
+
+def test_bad_units_are_refused_named():
+    for bad in (0, -1.0, math.nan, math.inf, True, "0.3", None):
+        with pytest.raises(ValueError, match="length_unit: expected a finite number of metres > 0"):
+            units.check_unit(bad)
+    with pytest.raises(ValueError, match="length_unit"):
+        units.in_length_unit(load("default"), 0.0)
