@@ -149,3 +149,19 @@ def test_bad_units_are_refused_named():
             units.check_unit(bad)
     with pytest.raises(ValueError, match="length_unit"):
         units.in_length_unit(load("default"), 0.0)
+
+
+def test_limits_convert_the_same_way_from_the_config_and_directly(tmp_path):
+    """The actuator limits of a config in the unit c (from its converted motors or explicit
+    [vehicle] limits) are the SI limits converted (thrust / c, torque / c^2)."""
+    src = (CONFIGS / "default.toml").read_text().replace(
+        "[vehicle]\n", "[vehicle]\nthrust_max = 30.0\ntorque_max = [1.0, 1.0, 0.5]\n", 1)
+    (tmp_path / "limits.toml").write_text(src)
+    for cfg in (config_mod.load(tmp_path / "limits.toml"), load("crazyflie"), load("hummingbird")):
+        si = T.Limits.default_for(cfg)
+        for c in (0.3, 2.0):
+            direct = si.in_length_unit(c)
+            via = T.Limits.default_for(units.in_length_unit(cfg, c))
+            assert via.max_thrust == pytest.approx(direct.max_thrust, rel=1e-14)
+            assert np.allclose(via.max_torque, direct.max_torque, rtol=1e-14, atol=0)
+            assert via.max_thrust != si.max_thrust
