@@ -59,8 +59,7 @@ def _one(job, downsample=True):
     except OSError:
         pass
     cfg, c = unit if unit else (config_mod.load(CONFIGS / f"{vehicle}.toml"), None)
-    r = F.fly(vehicle, scen, kind, cfg, duration=duration,
-              length_unit=c if kind.startswith("vtolgen") else None)
+    r = F.fly(vehicle, scen, kind, cfg, duration=duration, length_unit=c)
     step = max(1, len(r["t"]) // 3000) if downsample else 1
     return {"vehicle": vehicle, "scenario": scen, "controller": kind, "exit": r["exit"],
             "length_unit": c,
@@ -271,9 +270,9 @@ def main(argv=None):
     p.add_argument("--max-thrust", type=float, metavar="N",
                    help="with --length-unit: the thrust limit of the search, N (default: the "
                         "motor box, as vtolgen gains --tune)")
-    p.add_argument("--min-gain-margin", type=float, default=2.0, metavar="K",
+    p.add_argument("--min-gain-margin", type=float, metavar="K",
                    help="with --length-unit: the sampled loop's gain margin kept (default 2)")
-    p.add_argument("--min-phase-margin", type=float, default=30.0, metavar="DEG",
+    p.add_argument("--min-phase-margin", type=float, metavar="DEG",
                    help="with --length-unit: the phase margin kept, deg (default 30)")
     a = p.parse_args(argv)
     if not (a.duration > 1 and a.jobs >= 1):
@@ -284,16 +283,10 @@ def main(argv=None):
         from vtolgen.verify.gains.tuning import Limits
         try:
             c = check_unit(a.length_unit, "--length-unit")
+            lim = Limits.default_for(config_mod.load(CONFIGS / f"{a.vehicle}.toml")).with_options(
+                a.max_thrust, a.min_gain_margin, a.min_phase_margin)
         except ValueError as e:
             p.error(str(e))
-        if a.max_thrust is not None and not a.max_thrust > 0:
-            p.error(f"--max-thrust: expected a positive number of N, got {a.max_thrust:g}")
-        if not (a.min_gain_margin > 1 and 0 <= a.min_phase_margin < 90):
-            p.error("--min-gain-margin must be > 1 and --min-phase-margin in [0, 90) deg")
-        lim = Limits.default_for(config_mod.load(CONFIGS / f"{a.vehicle}.toml"))
-        if a.max_thrust is not None:
-            lim.max_thrust = a.max_thrust
-        lim.min_gain_margin, lim.min_phase_margin_deg = a.min_gain_margin, a.min_phase_margin
         summary, res = run_unit(a.vehicle, c, lim, a.duration, a.jobs)
         md = unit_table(summary, res, a.duration)
         out.mkdir(parents=True, exist_ok=True)

@@ -167,6 +167,13 @@ def thrust_torque(cfg, X, dist, ref):
 
 # --- evaluation of a candidate ---------------------------------------------------------------
 
+def check_max_thrust(x):
+    """A thrust limit the user gives: a finite number of N > 0, or ValueError (--max-thrust)."""
+    if not (math.isfinite(x) and x > 0):
+        raise ValueError(f"--max-thrust: expected a positive number of N, got {x:g}")
+    return float(x)
+
+
 @dataclass
 class Limits:
     max_thrust: float                 # N
@@ -180,6 +187,29 @@ class Limits:
     source: str = "generic"           # where the thrust/torque limits came from
     drag: tuple = None                # objective "drag-circle": the drag diagonal, 1/s
     min_decay: float = 0.3            # with drag: the slowest decay rate kept, 1/s
+
+    def with_options(self, max_thrust=None, min_gain_margin=None, min_phase_margin_deg=None):
+        """A copy with the user's thrust limit and sampled-loop margins (None keeps the value);
+        a bad value is refused with ValueError naming the front-ends' option."""
+        out = dataclasses.replace(self)
+        if max_thrust is not None:
+            out.max_thrust = check_max_thrust(max_thrust)
+        for name, val, ok, what in (
+                ("--min-gain-margin", min_gain_margin, lambda x: x > 1, "a factor > 1"),
+                ("--min-phase-margin", min_phase_margin_deg, lambda x: 0 <= x < 90,
+                 "degrees, 0 <= DEG < 90")):
+            if val is None:
+                continue
+            if not (math.isfinite(val) and ok(val)):
+                raise ValueError(f"{name}: expected {what}, got {val:g}")
+            if self.loop is None:
+                raise ValueError(f"{name}: the margins are those of the sampled loop; give a "
+                                 f"control rate ([runtime] rate_hz or --rate)")
+        if min_gain_margin is not None:
+            out.min_gain_margin = float(min_gain_margin)
+        if min_phase_margin_deg is not None:
+            out.min_phase_margin_deg = float(min_phase_margin_deg)
+        return out
 
     def in_length_unit(self, c):
         """These limits for a config in a length unit of c metres (derive/units.py): thrust

@@ -358,27 +358,14 @@ def tune_limits(cfg, args):
     lim.loop = model if model.rate is not None else None
     if lim.loop is not None and args.max_rate is None:
         lim.max_rate = None
-    if args.max_thrust is not None:
-        lim.max_thrust = args.max_thrust
+    try:
+        lim = lim.with_options(args.max_thrust, args.min_gain_margin, args.min_phase_margin)
+    except ValueError as e:
+        raise OptionError(str(e)) from None
     if args.max_rate is not None:
         if not args.max_rate > 0:
             raise OptionError(f"--max-rate: expected a positive number, got {args.max_rate}")
         lim.max_rate = args.max_rate
-    for name, val, ok, what in (
-            ("--min-gain-margin", args.min_gain_margin, lambda x: x > 1, "a factor > 1"),
-            ("--min-phase-margin", args.min_phase_margin, lambda x: 0 <= x < 90,
-             "degrees, 0 <= DEG < 90")):
-        if val is None:
-            continue
-        if not (math.isfinite(val) and ok(val)):
-            raise OptionError(f"{name}: expected {what}, got {val:g}")
-        if lim.loop is None:
-            raise OptionError(f"{name}: the margins are those of the sampled loop; give a control "
-                             f"rate ([runtime] rate_hz or --rate)")
-    if args.min_gain_margin is not None:
-        lim.min_gain_margin = args.min_gain_margin
-    if args.min_phase_margin is not None:
-        lim.min_phase_margin_deg = args.min_phase_margin
     if args.max_torque:
         try:
             lim.max_torque = tuple(float(x) for x in args.max_torque.split(","))
@@ -466,8 +453,12 @@ def run(args):
 def analyse(cfg, args, out):
     """Everything `vtolgen gains` prints for a loaded, validated config (OptionError for a bad
     option value)."""
-    if args.max_thrust is not None and not (math.isfinite(args.max_thrust) and args.max_thrust > 0):
-        raise OptionError(f"--max-thrust: expected a positive number of N, got {args.max_thrust:g}")
+    if args.max_thrust is not None:
+        from vtolgen.verify.gains.tuning import check_max_thrust
+        try:
+            check_max_thrust(args.max_thrust)
+        except ValueError as e:
+            raise OptionError(str(e)) from None
     report = {"config": str(args.config)}
     if args.tune:
         cfg, report["tuning"] = run_tune(cfg, args, out)
