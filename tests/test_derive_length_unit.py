@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from vtolgen.paths import CONFIGS
-from vtolgen.derive import chain, config as config_mod, units
+from vtolgen.derive import config as config_mod, units
 from vtolgen.derive.params import projection_radii
 from vtolgen.verify.bindings.runtime import Runtime
 from vtolgen.verify.gains import conditions as G

@@ -433,6 +433,15 @@ def evolve(cfg, best, mode, limits, budget, sigma0, rng, log=None, free=FREE, bo
     return best, history, evals
 
 
+def free_gains(fixed=()):
+    """The gains the search moves: FREE without those named in `fixed` (ValueError for a name
+    not in FREE)."""
+    unknown = sorted(set(fixed) - set(FREE))
+    if unknown:
+        raise ValueError(f"cannot fix unknown gains {unknown} (free gains: {', '.join(FREE)})")
+    return [k for k in FREE if k not in fixed]
+
+
 def tune(cfg, mode="theorem", limits=None, start=None, samples=300, spread=2.0, budget=2000,
          starts=3, es_budget=250, step=0.25, min_step=0.01, seed=0, log=None, fixed=(),
          box=None):
@@ -450,10 +459,7 @@ def tune(cfg, mode="theorem", limits=None, start=None, samples=300, spread=2.0, 
     for k in FREE:
         if not g[k] > 0:
             raise ValueError(f"start gain {k} = {g[k]} must be > 0 for a log-space search")
-    unknown = sorted(set(fixed) - set(FREE))
-    if unknown:
-        raise ValueError(f"cannot fix unknown gains {unknown} (free gains: {', '.join(FREE)})")
-    free = [k for k in FREE if k not in fixed]
+    free = free_gains(fixed)
     box = dict(box or {})
     unknown = sorted(set(box) - set(FREE))
     if unknown:

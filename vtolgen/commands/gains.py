@@ -384,7 +384,7 @@ def tune_limits(cfg, args):
 
 
 def run_tune(cfg, args, out):
-    from vtolgen.verify.gains.tuning import (FREE, binding_limits, config_with, gains_of,
+    from vtolgen.verify.gains.tuning import (binding_limits, config_with, free_gains, gains_of,
                                              similarity_start, tune)
     if not args.seeds >= 1:
         raise OptionError(f"--seeds: expected a whole number >= 1, got {args.seeds}")
@@ -422,8 +422,7 @@ def run_tune(cfg, args, out):
     out.write("  best gains: " + ", ".join(f"{k} = {v:.4g}" for k, v in best.gains.items()) + "\n")
     out.write(f"  manoeuvre peaks: thrust {best.peak_thrust:.4g} N, torque "
               f"{np.round(best.peak_torque, 4).tolist()} N m\n")
-    free = [k for k in FREE if k not in fixed]
-    bind = binding_limits(cfg, best, args.tune, lim, free=free)
+    bind = binding_limits(cfg, best, args.tune, lim, free=free_gains(fixed))
     out.write(binding_report(bind))
     if args.write:
         Path(args.write).write_text(toml_of(tuned))
