@@ -4,7 +4,8 @@
 #   set(VTOLGEN_FLOAT ON CACHE BOOL "")        # single precision (Cortex-M4F/M7 class FPU)
 #   add_subdirectory(path/to/vtolgen)
 #   target_link_libraries(my_module PRIVATE vtolgen::runtime)
-#   #include "vtolgen_runtime.h"                 (and "vtolgen_frames.h" for ENU/FLU)
+#   #include "vtolgen_runtime.h"                 (and "vtolgen_frames.h" for ENU/FLU,
+#                                                "vtolgen_units.h" for the length unit)
 #
 # VTOLGEN_FLOAT is a PUBLIC compile definition, so every file that includes the headers sees
 # the same vtolgen_real as the library. The sources are C99 with no dynamic memory and no global
@@ -22,7 +23,8 @@ add_library(vtolgen_runtime STATIC
   ${VTOLGEN_GENERATED_SOURCES}
   runtime/vtolgen_runtime.c
   runtime/vtolgen_frames.c
-  runtime/vtolgen_refgen.c)
+  runtime/vtolgen_refgen.c
+  runtime/vtolgen_units.c)
 add_library(vtolgen::runtime ALIAS vtolgen_runtime)
 target_include_directories(vtolgen_runtime PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR}/generated

@@ -19,9 +19,11 @@ constant is not converted: the smoothing delta_alpha of (26), shared by the thre
 whose products theta^T tau have different dimensions, is used as given (any delta_alpha > 0
 serves the proof).
 
-A flight stack flies the extension with the runtime as it is: the config converted by
-`in_length_unit`, positions, velocities and the reference's derivatives divided by c on the way
-in, thrust multiplied by c and torque by c^2 on the way out (`LengthUnit`).
+A flight stack flies the extension with the runtime as it is: the parameters converted,
+positions, velocities and the reference's derivatives divided by c on the way in, thrust
+multiplied by c and torque by c^2 on the way out; in C runtime/vtolgen_units.h does it (the
+same conversions as these, tests/test_derive_length_unit.py), here `in_length_unit` (the
+config, for the analysis and the tuner) and `LengthUnit` (the boundary, for the tests).
 """
 import dataclasses
 import math
@@ -91,12 +93,6 @@ class LengthUnit:
         ref = np.array(ref, dtype=float)
         ref[0:15] /= self.c
         return ref
-
-    def thrust_out(self, thrust):
-        return thrust * self.c
-
-    def torque_out(self, torque):
-        return np.asarray(torque, dtype=float) * self.c ** 2
 
     def estimates_out(self, est):
         """theta1_hat, theta2_hat (m/s^2) times c, theta3_hat (N m) times c^2: 9 numbers."""

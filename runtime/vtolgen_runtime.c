@@ -602,6 +602,7 @@ const char *vtolgen_rt_status_name(vtolgen_rt_status status)
   case VTOLGEN_RT_ERR_OUTPUT: return "ERR_OUTPUT";
   case VTOLGEN_RT_ERR_ESTIMATES: return "ERR_ESTIMATES";
   case VTOLGEN_RT_ERR_DELTA_H: return "ERR_DELTA_H";
+  case VTOLGEN_RT_ERR_LENGTH_UNIT: return "ERR_LENGTH_UNIT";
   default: return "UNKNOWN";
   }
 }

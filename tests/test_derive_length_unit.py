@@ -165,3 +165,81 @@ def test_limits_convert_the_same_way_from_the_config_and_directly(tmp_path):
             assert via.max_thrust == pytest.approx(direct.max_thrust, rel=1e-14)
             assert np.allclose(via.max_torque, direct.max_torque, rtol=1e-14, atol=0)
             assert via.max_thrust != si.max_thrust
+
+
+@pytest.mark.parametrize("name", PRESETS)
+def test_the_c_conversion_is_derive_units(name):
+    """runtime/vtolgen_units.c converts the parameters as derive/units.py does (the config part
+    bit for bit; the actuator limits, which derive/actuators.py forms from the converted motor
+    model in another order, to rounding), and a runtime in the unit c driven through
+    vtolgen_units_step gives the outputs and estimates of the converted runtime driven with
+    Python's scaling, bit for bit (to rounding where a limit clamps)."""
+    from vtolgen.verify.bindings.runtime import rt_params_vector
+    cfg = load(name)
+    n = cfg.generated_vector().size
+    for c in (0.3, 0.8):
+        rt = Runtime(cfg, length_unit=c)
+        want = rt_params_vector(units.in_length_unit(cfg, c), 0.1)
+        assert np.array_equal(rt.params[:n + 3], want[:n + 3])
+        # the torque box of derive/actuators.py subtracts the hover thrust from the rotors'
+        # maximum: formed from the converted motors or converted after, it rounds apart by up
+        # to ~10 ulp (2.2e-15 measured)
+        assert np.allclose(rt.params[n + 3:], want[n + 3:], rtol=1e-14, atol=0)
+        ref_rt = Runtime(units.in_length_unit(cfg, c))
+        lu = units.LengthUnit(c)
+        rng = np.random.default_rng(3)
+        for _ in range(4):
+            x, ref, est = random_point(rng, cfg)
+            rt.estimates, ref_rt.estimates = est, lu.estimates_in(est)
+            assert np.array_equal(rt.estimates, lu.estimates_out(ref_rt.estimates))
+            (sa, ya), (sb, yb) = rt.step(x, ref, 0.002), ref_rt.step(lu.state_in(x), lu.reference_in(ref), 0.002)
+            o = ref_rt.unpack(yb)
+            assert sa == sb == "OK"
+            want = np.concatenate([[o["u_t"] * c, o["thrust"] * c], o["torque"] * (c * c),
+                                   o["theta1_dot"] * c, o["theta2_dot"] * c,
+                                   o["theta3_dot"] * (c * c), o["q_d"], o["omega_d"],
+                                   o["mu_d"] * c, o["q_tilde"], [o["c1"] * c]])
+            assert rt.saturation == ref_rt.saturation
+            if rt.saturation == 0:
+                assert np.array_equal(ya, want)
+            else:    # a clamp at a limit, which the two conversions round differently
+                assert np.allclose(ya, want, rtol=1e-14, atol=0)   # as the limits above
+            assert np.array_equal(rt.estimates, lu.estimates_out(ref_rt.estimates))
+            assert np.allclose(rt.mu_d(x, ref), c * ref_rt.mu_d(lu.state_in(x), lu.reference_in(ref)),
+                               rtol=1e-15, atol=0)
+        assert rt.mu_d3_bar == pytest.approx(c * G.mu_d3_bar_59(units.in_length_unit(cfg, c)), rel=1e-14)
+
+
+def test_the_c_refuses_a_bad_unit_and_changes_nothing():
+    cfg = load("crazyflie")
+    rt = Runtime(cfg, length_unit=0.3)
+    lib = rt.lib
+    out = np.zeros_like(rt.params)
+    for bad in (0.0, -1.0, math.nan, math.inf):
+        assert rt.status_name(lib.vtolgen_units_params(rt.params, bad, out)) == "ERR_LENGTH_UNIT"
+        assert not out.any()
+    rng = np.random.default_rng(4)
+    x, ref, est = random_point(rng, cfg)
+    rt.estimates = est
+    before = rt.estimates
+    y = np.zeros(rt._out.size)
+    st = lib.vtolgen_units_step(rt._obj, math.nan, np.ascontiguousarray(x), np.ascontiguousarray(ref), 0.002, y)
+    assert rt.status_name(st) == "ERR_LENGTH_UNIT" and np.array_equal(rt.estimates, before)
+    assert rt.status_name(lib.vtolgen_units_set_estimates(rt._obj, 0.0, np.zeros(9))) == "ERR_LENGTH_UNIT"
+    assert np.array_equal(rt.estimates, before)
+    for bad in (0.0, math.nan, "0.3"):
+        with pytest.raises(ValueError, match="length_unit"):
+            Runtime(cfg, length_unit=bad)
+
+
+def test_a_float_runtime_in_a_length_unit_tracks_the_double_one():
+    cfg = load("hummingbird")
+    d, f = Runtime(cfg, "double", length_unit=0.3), Runtime(cfg, "float", length_unit=0.3)
+    rng = np.random.default_rng(5)
+    for _ in range(4):
+        x, ref, est = random_point(rng, cfg)
+        d.estimates, f.estimates = est, est
+        (sd, yd), (sf, yf) = d.step(x, ref, 0.002), f.step(x, ref, 0.002)
+        assert sd == sf == "OK"
+        scale = np.maximum(np.abs(yd), 1e-3 * np.max(np.abs(yd)))
+        assert np.max(np.abs(yf - yd) / scale) < 1e-3

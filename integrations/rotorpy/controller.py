@@ -32,11 +32,11 @@ given in rotorpy's ENU world frame and mapped to NED (D_NED = T D T^T, T the ENU
 the code is a drag build generated into build/ on first use (verify/bindings/cbuild.py
 drag_build), the reference is passed as given.
 
-Length unit (an EXTENSION beyond the paper, derive/units.py: the saturation widths c instead
-of 1 m and 1 m/s): `length_unit=c` runs the runtime in a unit of c metres, the config converted
-(derive.units.in_length_unit; its gains are the small-signal values, tuned in that unit), the
-state and reference divided by c, thrust multiplied by c and torque by c^2. None: SI, the
-paper's controller.
+Length unit (an EXTENSION beyond the paper, runtime/vtolgen_units.h and derive/units.py: the
+saturation widths c instead of 1 m and 1 m/s): `length_unit=c` runs the runtime in a unit of c
+metres through the C of runtime/vtolgen_units.h (the parameters converted once, the state and
+reference divided by c, thrust multiplied by c and torque by c^2; the config's gains are the
+small-signal values, tuned in that unit: tuning.tune_in_length_unit). None: the paper's widths.
 """
 from pathlib import Path
 
@@ -70,10 +70,8 @@ class VtolgenController:
     def __init__(self, config, quad_params=None, precision="double", dt_max=0.05, drag=None,
                  drag_mode="feedforward", length_unit=None):
         self.cfg = config if not isinstance(config, (str, Path)) else config_mod.load(config)
-        self.unit = None
-        if length_unit is not None:   # the length-unit extension (module docstring)
-            self.unit = units.LengthUnit(units.check_unit(length_unit))
-            self.cfg = units.in_length_unit(self.cfg, self.unit.c)
+        # the length-unit extension (module docstring): checked before anything is built
+        self.length_unit = None if length_unit is None else units.check_unit(length_unit)
         if drag_mode not in self.DRAG_MODES:
             raise ValueError(f"drag_mode: expected one of {', '.join(self.DRAG_MODES)}, got "
                              f"{drag_mode!r}")
@@ -89,7 +87,8 @@ class VtolgenController:
             generated = drag_build(self.cfg.n)
         elif D is not None:
             self.drag = D
-        self.rt = Runtime(self.cfg, precision, dt_max=dt_max, generated=generated)
+        self.rt = Runtime(self.cfg, precision, dt_max=dt_max, generated=generated,
+                          length_unit=self.length_unit)
         self.dt0 = 1.0 / float((self.cfg.runtime or {}).get("rate_hz") or 500.0)
         self.alloc = allocation(quad_params) if quad_params is not None else None
         self.k_eta = quad_params["k_eta"] if quad_params is not None else None
@@ -114,8 +113,7 @@ class VtolgenController:
     @property
     def estimates(self):
         """theta1_hat, theta2_hat (NED, m/s^2), theta3_hat (FRD-side, N m): 9 numbers."""
-        est = self.rt.estimates
-        return est if self.unit is None else self.unit.estimates_out(est)
+        return self.rt.estimates
 
     def update(self, t, state, flat_output):
         dt = self.dt0 if self.t_last is None or t <= self.t_last else t - self.t_last
@@ -127,15 +125,11 @@ class VtolgenController:
             r = r[0:2] + [r[i] + self.drag @ r[i - 1] for i in (2, 3, 4)]
         heading = [float(flat_output.get(k, 0.0)) for k in ("yaw", "yaw_dot", "yaw_ddot")]
         ref = np.concatenate(r + [heading])
-        if self.unit is not None:     # the length-unit extension: lengths in units of c
-            x, ref = self.unit.state_in(x), self.unit.reference_in(ref)
         status, cmd, _ = self.rt.step_enu_flu(x, ref, dt)
         self.last_status = status
         if status != "OK":
             raise ControllerError(f"vtolgen_rt_step_enu_flu at t = {t:.4f} s: {status}")
         thrust, moment = float(cmd[0]), cmd[1:4].copy()
-        if self.unit is not None:
-            thrust, moment = self.unit.thrust_out(thrust), self.unit.torque_out(moment)
         out = {"cmd_thrust": thrust, "cmd_moment": moment,
                "cmd_q": np.array(state["q"], dtype=float), "cmd_w": np.zeros(3),
                "cmd_v": np.zeros(3), "cmd_acc": np.zeros(3)}

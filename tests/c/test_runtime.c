@@ -1,9 +1,10 @@
-/* test_runtime.c — the C tests of runtime/ (vtolgen_runtime.h, vtolgen_frames.h): parameter
+/* test_runtime.c — the C tests of runtime/ (vtolgen_runtime.h, vtolgen_frames.h,
+ * vtolgen_units.h): parameter
  * validation (one test per requirement), step guards and their defined output, the
  * extraction singularity, the discrete projection (clip), independence of instances, the
- * estimates API, and the ENU/FLU and NWU/FLU adapters. Built in double and float, on the host (also under
+ * estimates API, the ENU/FLU and NWU/FLU adapters and the length unit. Built in double and float, on the host (also under
  * ASan+UBSan and valgrind) and on a Cortex-M4F under QEMU. Closing line: "N passed, N failed". */
-#include "vtolgen_frames.h"
+#include "vtolgen_units.h"
 #include "vtolgen_test_params.h"
 #include "test_io.h"
 
@@ -668,6 +669,75 @@ static void test_estimates_api(tio_counts *c)
   tio_check(c, memcmp(&e, &z, sizeof e) == 0, "estimates", "reset: zero");
 }
 
+/* --- the length unit (extension beyond the paper; vtolgen_units.h) ------------------------- */
+
+static void test_units(tio_counts *c)
+{
+  vtolgen_rt si, one, half;
+  vtolgen_rt_params prm, p1, ph;
+  vtolgen_state x;
+  vtolgen_reference ref;
+  vtolgen_outputs a, b;
+  vtolgen_estimates e, got, before;
+  vtolgen_real mu[3], pt[3], vt[3], zp[3], zv[3], hc = VTOLGEN_R(0.5);
+  lcg g = {7UL};
+  int i, ok_one = 1, ok_mu = 1;
+  init_default(&si, &prm);
+  tio_check(c, vtolgen_units_params(&prm, ONE, &p1) == VTOLGEN_RT_OK
+            && memcmp(&p1, &prm, sizeof prm) == 0, "units", "c = 1: the parameters unchanged");
+  tio_check(c, vtolgen_units_params(&prm, hc, &ph) == VTOLGEN_RT_OK
+            && ph.cfg.gravity == prm.cfg.gravity / hc && ph.cfg.K_w[0][0] == prm.cfg.K_w[0][0] / (hc * hc)
+            && ph.cfg.k1 == prm.cfg.k1 && ph.delta_rz == prm.delta_rz / hc, "units", "c = 1/2: converted");
+  tio_check(c, vtolgen_rt_init(&one, &p1) == VTOLGEN_RT_OK && vtolgen_rt_init(&half, &ph) == VTOLGEN_RT_OK,
+            "units", "init in the unit");
+  for (i = 0; i < 20; ++i) {
+    vtolgen_real w, r;
+    int j;
+    sample_state(&g, &x, &ref, VTOLGEN_R(0.5));
+    ok_one &= vtolgen_rt_step(&si, &x, &ref, VTOLGEN_R(0.002), &a) == VTOLGEN_RT_OK
+              && vtolgen_units_step(&one, ONE, &x, &ref, VTOLGEN_R(0.002), &b) == VTOLGEN_RT_OK
+              && memcmp(&a, &b, sizeof a) == 0;
+    /* (35) in the unit c, back in SI: r'' - theta1_hat - K_p c z(p~/c) - K_v c z(v~/c) */
+    vtolgen_rt_get_estimates(&si, &e);
+    vtolgen_units_set_estimates(&half, hc, &e);
+    vtolgen_units_get_estimates(&half, hc, &got);
+    {
+      vtolgen_state xs = x;
+      vtolgen_reference rs = ref;
+      vtolgen_units_state_in(hc, xs.p, xs.v);
+      vtolgen_units_reference_in(hc, &rs);
+      vtolgen_rt_mu_d_35(&half, &xs, &rs, mu);
+    }
+    for (j = 0; j < 3; ++j) {
+      pt[j] = (x.p[j] - ref.r[j]) / hc;
+      vt[j] = (x.v[j] - ref.r_d1[j]) / hc;
+    }
+    r = ONE / VTOLGEN_SQRT(ONE + pt[0] * pt[0] + pt[1] * pt[1] + pt[2] * pt[2]);
+    w = ONE / VTOLGEN_SQRT(ONE + vt[0] * vt[0] + vt[1] * vt[1] + vt[2] * vt[2]);
+    for (j = 0; j < 3; ++j) {
+      zp[j] = hc * pt[j] * r;
+      zv[j] = hc * vt[j] * w;
+    }
+    for (j = 0; j < 3; ++j) {
+      vtolgen_real want = ref.r_d2[j] - got.theta1[j]
+                          - (si.par.K_p[j][0] * zp[0] + si.par.K_p[j][1] * zp[1] + si.par.K_p[j][2] * zp[2])
+                          - si.par.K_v * zv[j];
+      ok_mu &= VTOLGEN_FABS(hc * mu[j] - want) <= TOL * (ONE + VTOLGEN_FABS(want));
+    }
+  }
+  tio_check(c, ok_one, "units", "c = 1: vtolgen_units_step is vtolgen_rt_step, bit for bit");
+  tio_check(c, ok_mu, "units", "c = 1/2: mu_d is the saturation of width c");
+  vtolgen_units_get_estimates(&half, hc, &before);
+  tio_check(c, vtolgen_units_step(&half, (vtolgen_real)NAN, &x, &ref, VTOLGEN_R(0.002), &a)
+            == VTOLGEN_RT_ERR_LENGTH_UNIT, "units", "a bad unit refused");
+  vtolgen_units_get_estimates(&half, hc, &got);
+  tio_check(c, memcmp(&got, &before, sizeof got) == 0
+            && vtolgen_units_set_estimates(&half, ZERO, &e) == VTOLGEN_RT_ERR_LENGTH_UNIT
+            && vtolgen_units_params(&prm, -ONE, &p1) == VTOLGEN_RT_ERR_LENGTH_UNIT
+            && vtolgen_units_params(NULL, ONE, &p1) == VTOLGEN_RT_ERR_NULL,
+            "units", "and nothing changed");
+}
+
 /* --- actuator limits (extension beyond the paper; header section 8) ------------------------- */
 
 static void test_actuator_limits(tio_counts *c)
@@ -752,13 +822,13 @@ static void test_actuator_limits(tio_counts *c)
 
 static void test_status_names(tio_counts *c)
 {
-  int codes[64], n = 0, i, j, ok = 1;
-  for (i = 0; i < 64; ++i)
+  int codes[128], n = 0, i, j, ok = 1;
+  for (i = 0; i < 128; ++i)
     if (strcmp(vtolgen_rt_status_name((vtolgen_rt_status)i), "UNKNOWN") != 0) codes[n++] = i;
   for (i = 0; i < n; ++i)
     for (j = i + 1; j < n; ++j)
       ok &= strcmp(vtolgen_rt_status_name((vtolgen_rt_status)codes[i]), vtolgen_rt_status_name((vtolgen_rt_status)codes[j])) != 0;
-  tio_check(c, n == 36, "status_names", "every code has a name");
+  tio_check(c, n == 37, "status_names", "every code has a name");
   tio_check(c, ok, "status_names", "all distinct");
   tio_check(c, strcmp(vtolgen_rt_status_name((vtolgen_rt_status)999), "UNKNOWN") == 0, "status_names", "unknown");
 }
@@ -1124,6 +1194,7 @@ int main(void)
   test_frames(&c);
   test_frames_nwu(&c);
   test_hemisphere(&c);
+  test_units(&c);
   tio_puts("runtime C tests (");
   tio_puts(sizeof(vtolgen_real) == sizeof(float) ? "float" : "double");
   tio_puts(")\n");

@@ -13,6 +13,12 @@ flight stack runs it, for the closed-loop simulation and the tests.
     ctl.reset()                                           # estimates to zero
     ctl.set_hemisphere(delta_h)                           # extension: hysteresis (1: paper)
     ctl.hemisphere                                        # the memory h, +1 or -1
+    Runtime(cfg, length_unit=c)                           # extension: runtime/vtolgen_units.h
+
+length_unit=c (the length-unit extension, runtime/vtolgen_units.h, derive/units.py): the C
+converts the SI parameters to the unit c (vtolgen_units_params) and every call goes through
+vtolgen_units_*: inputs, outputs and estimates stay SI here, the runtime runs in the unit c
+(saturation widths c m and c m/s). None: the runtime's own functions, the paper's widths.
 
 Layouts (derive/chain.py): state = STATE (p, v, q scalar first body FRD -> NED, omega FRD),
 13 numbers; setpoint = REFERENCE (r, r', r'', r''', r'''' NED, then the heading psi, psi',
@@ -37,7 +43,7 @@ from pathlib import Path
 import numpy as np
 
 from vtolgen.paths import GENERATED, RUNTIME
-from vtolgen.derive import chain
+from vtolgen.derive import chain, units
 from vtolgen.derive.actuators import LimitsError, actuator_limits
 from vtolgen.derive.params import CONFIG
 
@@ -145,9 +151,10 @@ def estimate_rates(outputs):
 class Runtime:
     """One vtolgen_rt controller object (runtime/vtolgen_runtime.h) in a ctypes buffer."""
 
-    def __init__(self, cfg, precision="double", dt_max=0.1, generated=None):
+    def __init__(self, cfg, precision="double", dt_max=0.1, generated=None, length_unit=None):
         if precision not in ("double", "float"):
             raise ValueError(f"precision must be 'double' or 'float', not {precision!r}")
+        self.unit = None if length_unit is None else units.check_unit(length_unit)
         from vtolgen import validation
         gdir = Path(generated or GENERATED)
         validation.check_generated(cfg, gdir, "the C runtime")
@@ -157,7 +164,7 @@ class Runtime:
         self._obj = ctypes.create_string_buffer(self.lib.vtolgen_rt_sizeof())
         self._out = np.zeros(STEP_OUTPUTS.size, self.dtype)
         self._est = np.zeros(chain.ESTIMATES.size, self.dtype)
-        self.params = self._c(rt_params_vector(cfg, dt_max), rt_params_size(cfg))
+        self.params = self._in_unit(self._c(rt_params_vector(cfg, dt_max), rt_params_size(cfg)))
         st = self.lib.vtolgen_rt_init(self._obj, self.params)
         if st != 0:
             raise RuntimeInitError(self.status_name(st), cfg.path)
@@ -171,6 +178,15 @@ class Runtime:
         if a.size != size:
             raise ValueError(f"expected {size} numbers, got {a.size}")
         return a
+
+    def _in_unit(self, prm):
+        """The SI parameter vector in the runtime's length unit (vtolgen_units_params)."""
+        if self.unit is None:
+            return prm
+        out = np.empty_like(prm)
+        self._check(self.lib.vtolgen_units_params(prm, self.dtype(self.unit), out),
+                    "vtolgen_units_params")
+        return out
 
     def status_name(self, code):
         return self.lib.vtolgen_rt_status_name(code).decode()
@@ -192,7 +208,7 @@ class Runtime:
     def set_params(self, cfg, dt_max=0.1):
         """Re-tune in flight (vtolgen_rt_set_params): returns the status name; on an error
         the previous parameters stay in force."""
-        prm = self._c(rt_params_vector(cfg, dt_max), rt_params_size(cfg))
+        prm = self._in_unit(self._c(rt_params_vector(cfg, dt_max), rt_params_size(cfg)))
         st = self.status_name(self.lib.vtolgen_rt_set_params(self._obj, prm))
         if st == STATUS_OK:
             self.cfg, self.params = cfg, prm
@@ -202,7 +218,11 @@ class Runtime:
         """One control period: (status name, float64 copy of the outputs)."""
         x = self._c(state, chain.STATE.size, chain.STATE)
         ref = self._c(setpoint, chain.REFERENCE.size, chain.REFERENCE)
-        st = self.lib.vtolgen_rt_step(self._obj, x, ref, self.dtype(dt), self._out)
+        if self.unit is None:
+            st = self.lib.vtolgen_rt_step(self._obj, x, ref, self.dtype(dt), self._out)
+        else:
+            st = self.lib.vtolgen_units_step(self._obj, self.dtype(self.unit), x, ref,
+                                             self.dtype(dt), self._out)
         return self.status_name(st), self._out.astype(np.float64)
 
     def step_enu_flu(self, state_enu_flu, setpoint_enu, dt):
@@ -215,7 +235,11 @@ class Runtime:
         x = self._c(state_enu_flu, ENU_STATE_SIZE)
         ref = self._c(setpoint_enu, chain.REFERENCE.size)
         cmd = np.zeros(4, self.dtype)
-        st = self.lib.vtolgen_rt_step_enu_flu(self._obj, x, ref, self.dtype(dt), cmd, self._out)
+        if self.unit is None:
+            st = self.lib.vtolgen_rt_step_enu_flu(self._obj, x, ref, self.dtype(dt), cmd, self._out)
+        else:
+            st = self.lib.vtolgen_units_step_enu_flu(self._obj, self.dtype(self.unit), x, ref,
+                                                     self.dtype(dt), cmd, self._out)
         return self.status_name(st), cmd.astype(np.float64), self._out.astype(np.float64)
 
     def mu_d(self, state, setpoint):
@@ -223,20 +247,29 @@ class Runtime:
         x = self._c(state, chain.STATE.size, chain.STATE)
         ref = self._c(setpoint, chain.REFERENCE.size, chain.REFERENCE)
         mu = np.zeros(3, self.dtype)
+        if self.unit is not None:    # the length unit: scaled in and out as vtolgen_units_*
+            lu = units.LengthUnit(self.unit)
+            x = self._c(lu.state_in(x), chain.STATE.size)
+            ref = self._c(lu.reference_in(ref), chain.REFERENCE.size)
         self._check(self.lib.vtolgen_rt_mu_d_35(self._obj, x, ref, mu), "vtolgen_rt_mu_d_35")
-        return mu.astype(np.float64)
+        return mu.astype(np.float64) * (1.0 if self.unit is None else self.unit)
 
     @property
     def estimates(self):
         """theta1_hat, theta2_hat, theta3_hat (9 numbers, float64 copy)."""
-        self._check(self.lib.vtolgen_rt_get_estimates(self._obj, self._est), "get_estimates")
+        if self.unit is None:
+            st = self.lib.vtolgen_rt_get_estimates(self._obj, self._est)
+        else:
+            st = self.lib.vtolgen_units_get_estimates(self._obj, self.dtype(self.unit), self._est)
+        self._check(st, "get_estimates")
         return self._est.astype(np.float64)
 
     @estimates.setter
     def estimates(self, est):
         """Write the estimates; the C clips each into its ball. Non-finite: ValueError."""
         e = self._c(est, chain.ESTIMATES.size, chain.ESTIMATES)
-        st = self.lib.vtolgen_rt_set_estimates(self._obj, e)
+        st = (self.lib.vtolgen_rt_set_estimates(self._obj, e) if self.unit is None else
+              self.lib.vtolgen_units_set_estimates(self._obj, self.dtype(self.unit), e))
         if st != 0:
             raise ValueError(f"vtolgen_rt_set_estimates: {self.status_name(st)}")
 
@@ -259,8 +292,8 @@ class Runtime:
 
     @property
     def mu_d3_bar(self):
-        """(59) for the parameters in force."""
-        return float(self.lib.vtolgen_rt_mu_d3_bar(self.params))
+        """(59) for the parameters in force (m/s^2; in the length unit's parameters, times c)."""
+        return float(self.lib.vtolgen_rt_mu_d3_bar(self.params)) * (self.unit or 1.0)
 
 
 _LIBS = {}
@@ -296,6 +329,16 @@ def _load(precision, generated=None):
         lib.vtolgen_rt_set_hemisphere.restype = ctypes.c_int
         lib.vtolgen_rt_get_hemisphere.argtypes = [obj, ctypes.POINTER(real)]
         lib.vtolgen_rt_get_hemisphere.restype = ctypes.c_int
+        # the length-unit extension (runtime/vtolgen_units.h)
+        lib.vtolgen_units_params.argtypes, lib.vtolgen_units_params.restype = [arr, real, arr], ctypes.c_int
+        lib.vtolgen_units_step.argtypes = [obj, real, arr, arr, real, arr]
+        lib.vtolgen_units_step.restype = ctypes.c_int
+        lib.vtolgen_units_step_enu_flu.argtypes = [obj, real, arr, arr, real, arr, arr]
+        lib.vtolgen_units_step_enu_flu.restype = ctypes.c_int
+        lib.vtolgen_units_get_estimates.argtypes = [obj, real, arr]
+        lib.vtolgen_units_get_estimates.restype = ctypes.c_int
+        lib.vtolgen_units_set_estimates.argtypes = [obj, real, arr]
+        lib.vtolgen_units_set_estimates.restype = ctypes.c_int
         lib.vtolgen_rt_status_name.argtypes = [ctypes.c_int]
         lib.vtolgen_rt_status_name.restype = ctypes.c_char_p
         _LIBS[key] = lib
