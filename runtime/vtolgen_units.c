@@ -146,11 +146,10 @@ vtolgen_rt_status vtolgen_units_step_enu_flu(vtolgen_rt *self, vtolgen_real c,
   vtolgen_state_enu_flu x;
   vtolgen_reference ref;
   vtolgen_rt_status st;
-  if (!state || !setpoint_enu || vtolgen_units_check(c) != VTOLGEN_RT_OK) {
-    /* the adapter's own fallback (NULL: ERR_NULL; a bad unit: dt = 0 gives ERR_DT) */
-    st = vtolgen_rt_step_enu_flu(self, state, setpoint_enu,
-                                 (state && setpoint_enu) ? VTOLGEN_R(0.0) : dt, cmd, out);
-    return (state && setpoint_enu) ? VTOLGEN_RT_ERR_LENGTH_UNIT : st;
+  if (!state || !setpoint_enu) return vtolgen_rt_step_enu_flu(self, state, setpoint_enu, dt, cmd, out);
+  if (vtolgen_units_check(c) != VTOLGEN_RT_OK) {  /* as bad_unit: the adapter's own fallback */
+    (void)vtolgen_rt_step_enu_flu(self, state, setpoint_enu, VTOLGEN_R(0.0), cmd, out);
+    return VTOLGEN_RT_ERR_LENGTH_UNIT;
   }
   x = *state;
   ref = *setpoint_enu;

@@ -225,6 +225,10 @@ def test_the_c_refuses_a_bad_unit_and_changes_nothing():
     y = np.zeros(rt._out.size)
     st = lib.vtolgen_units_step(rt._obj, math.nan, np.ascontiguousarray(x), np.ascontiguousarray(ref), 0.002, y)
     assert rt.status_name(st) == "ERR_LENGTH_UNIT" and np.array_equal(rt.estimates, before)
+    x_enu = np.r_[x[0:6], 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]
+    st = lib.vtolgen_units_step_enu_flu(rt._obj, math.inf, x_enu, np.ascontiguousarray(ref), 0.002,
+                                        np.zeros(4), y)
+    assert rt.status_name(st) == "ERR_LENGTH_UNIT" and np.array_equal(rt.estimates, before)
     assert rt.status_name(lib.vtolgen_units_set_estimates(rt._obj, 0.0, np.zeros(9))) == "ERR_LENGTH_UNIT"
     assert np.array_equal(rt.estimates, before)
     for bad in (0.0, math.nan, "0.3"):
