@@ -10,7 +10,9 @@ are the actuator limits in [vehicle] (thrust_min, thrust_max, torque_max, the su
 gain analysis and the simulators model, verify/gains/sampled.py), and [vehicle] drag (the drag
 extension beyond the paper, derive/chain.py: D in 1/s, world frame, as 3 diagonal entries or a
 3x3 matrix; structural: a config with it needs a drag build, `vtolgen generate --config F
---out DIR`). The physical requirements (signs, SPD, (59), D positive semi-definite, ...) are
+--out DIR`), and [gains] saturation_width (the length-unit extension beyond the paper,
+derive/units.py: the widths of the saturations z (29) and phi (30), m and m/s; absent: 1, the
+paper's). The physical requirements (signs, SPD, (59), D positive semi-definite, ...) are
 checked by vtolgen/validation.py, the rules of the C runtime.
 """
 import math
@@ -57,6 +59,9 @@ OPTIONAL = {
     # stack runs it, for the analysis and the simulators: rate_hz (control rate, Hz) and delay
     # (s, from the sampled state to the command reaching the motors)
     "runtime": {"dt_max": ((), "real"), "rate_hz": ((), "real"), "delay": ((), "real")},
+    # length-unit extension (derive/units.py): the widths of the saturations z (29), phi (30)
+    # (m, m/s; 1 or absent: the paper's), flown as the paper's law in a unit of that many metres
+    "gains": {"saturation_width": ((), "real")},
 }
 OPTIONAL_SECTIONS = ("runtime",)
 MOTORS_REQUIRED = ("count", "layout", "arm_length", "max_thrust", "yaw_moment_coefficient")
@@ -80,6 +85,9 @@ class Config:
     drag: object = None                            # drag extension: D (3x3, 1/s) or None
     # length-unit extension (derive/units.py): the unit, m, the numbers above are in (1: SI)
     length_unit: float = 1.0
+    # length-unit extension: [gains] saturation_width, in the unit above (1: the paper's law);
+    # the controller is flown in a unit of that many (units.in_flight_unit)
+    saturation_width: float = 1.0
 
     def vector(self):
         """The CONFIG layout as a flat float64 vector (row-major matrices)."""
@@ -110,7 +118,8 @@ class Config:
             else:
                 values[k] = np.asarray(v, dtype=float) if np.ndim(v) else float(v)
         return Config(self.path, values, self.n, dict(self.bounds), dict(self.plant), self.raw,
-                      dict(self.limits), self.motors, dict(self.runtime), drag, self.length_unit)
+                      dict(self.limits), self.motors, dict(self.runtime), drag, self.length_unit,
+                      self.saturation_width)
 
 
 def drag_matrix(d):
@@ -226,10 +235,11 @@ def parse(data, path="<config>"):
     values = {k: out[(sec, k)] for k, sec in CONFIG_KEYS.items()}
     limits, motors, runtime = _optional(data, path)
     drag = limits.pop("drag", None)   # the drag extension's D, not an actuator limit
+    width = _saturation_width(data, path)
     cfg = Config(str(path), values, out[("projection", "n")],
                  {k: out[("bounds", k)] for k in SCHEMA["bounds"]},
                  {k: out[("plant", k)] for k in SCHEMA["plant"]}, data, limits, motors, runtime,
-                 drag)
+                 drag, saturation_width=width)
     # the limits against the vehicle (hover inside the range) are a physical requirement,
     # checked with the runtime's rules and status codes by vtolgen/validation.py
     return cfg
@@ -252,6 +262,17 @@ def _optional_table(data, section, path):
         elif section in OPTIONAL_SECTIONS or "." in section:
             raise ConfigError(f"{path}: unknown key {section}.{key}")
     return got
+
+
+def _saturation_width(data, path):
+    """[gains] saturation_width (the length-unit extension, derive/units.py): a finite number
+    of metres > 0; absent: 1, the paper's widths."""
+    got = _optional_table(data, "gains", path) or {}
+    w = got.get("saturation_width", 1.0)
+    if not w > 0:
+        raise ConfigError(f"{path}: gains.saturation_width: expected a number of metres > 0 "
+                          f"(the width of z (29) and phi (30); 1: the paper's), got {w!r}")
+    return float(w)
 
 
 def _optional(data, path):

@@ -45,6 +45,13 @@ BOUNDS_EXPONENT = {"delta_r": 1, "delta_rz": 1}
 PLANT_EXPONENT = {"disturbance_force": 1, "eps_M": 1, "lever_arm": 1}
 LIMITS_EXPONENT = {"thrust_min": 1, "thrust_max": 1, "torque_max": 2}   # N, N m
 MOTOR_EXPONENT = {"arm_length": 1, "max_thrust": 1, "yaw_moment_coefficient": 1}
+ESTIMATE_EXPONENT = (1, 1, 2)                         # theta1_hat, theta2_hat m/s^2; theta3_hat N m
+# length exponent of each output of the controller (derive/chain.py OUTPUTS): the value in SI
+# is the value in the unit c times c^e (runtime/vtolgen_units.h vtolgen_units_outputs_out has
+# the runtime's part; g_omega_d maps an acceleration to an angular acceleration: -1)
+OUTPUT_EXPONENT = {"u_t": 1, "thrust": 1, "torque": 2, "theta1_dot": 1, "theta2_dot": 1,
+                   "theta3_dot": 2, "q_d": 0, "omega_d": 0, "f_omega_d": 0, "g_omega_d": -1,
+                   "mu_d": 1, "q_tilde": 0, "c1": 1}
 
 
 def check_unit(c, where="length_unit"):
@@ -62,7 +69,9 @@ def _scale(x, c, e):
 def in_length_unit(cfg, c):
     """The config in a length unit of c metres (a new Config; cfg.length_unit records c):
     every CONFIG field, [bounds], [plant], explicit limits and [vehicle.motors] divided by
-    c^(length exponent). Applied to a converted config it composes (units multiply)."""
+    c^(length exponent). Applied to a converted config it composes (units multiply). The
+    saturation width is not converted: it belongs to the controller flown, which in the new
+    unit is the paper's law with that width (flight_unit)."""
     c = check_unit(c)
     out = cfg.replace(**{k: _scale(v, c, CONFIG_EXPONENT[k]) for k, v in cfg.values.items()})
     out.bounds = {k: _scale(v, c, BOUNDS_EXPONENT[k]) for k, v in cfg.bounds.items()}
@@ -76,6 +85,44 @@ def in_length_unit(cfg, c):
         out.drag = _scale(cfg.drag, c, DRAG_EXPONENT)
     out.length_unit = cfg.length_unit * c
     return out
+
+
+def flight_unit(cfg):
+    """The unit the controller of `cfg` is flown in, in units of the config's own unit: its
+    [gains] saturation_width (the widths of z (29) and phi (30) are that many of them); 1.0,
+    the paper's law, when the key is absent."""
+    return float(getattr(cfg, "saturation_width", 1.0))
+
+
+def in_flight_unit(cfg):
+    """The config converted to the unit it is flown in (in_length_unit by flight_unit), with
+    no width left to apply (saturation_width 1): what the runtime is initialized with
+    (vtolgen_units_params) and what the analysis and the tuner see. A config without a width
+    is returned as it is."""
+    c = flight_unit(cfg)
+    if c == 1.0:
+        return cfg
+    out = in_length_unit(cfg, c)
+    out.saturation_width = 1.0
+    return out
+
+
+def with_saturation_width(cfg_unit, c):
+    """The inverse of in_flight_unit: a config of the unit c (width 1 there) back in the
+    config's unit, carrying saturation_width c (the gains stay those tuned for the unit c)."""
+    out = in_length_unit(cfg_unit, 1.0 / check_unit(c))
+    out.saturation_width = c
+    return out
+
+
+def si_projection_bounds(cfg):
+    """delta_i + eps_alpha_i of the balls the estimates stay in (derive/params.py
+    projection_bounds), in the config's unit, with its saturation width: the ball of
+    theta1_hat is delta_a + c k_theta + eps_alpha[0] (module docstring)."""
+    from .params import projection_bounds
+    c = flight_unit(cfg)
+    b = projection_bounds(in_flight_unit(cfg).values)
+    return tuple(x * c ** e for x, e in zip(b, ESTIMATE_EXPONENT))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -107,3 +154,12 @@ class LengthUnit:
         est[0:6] /= self.c
         est[6:9] /= self.c ** 2
         return est
+
+    def outputs_out(self, y, layout):
+        """A flat output vector of `layout` (derive/chain.py STEP_OUTPUTS or OUTPUTS) from the
+        unit c to SI: each field times c^(OUTPUT_EXPONENT)."""
+        y = np.array(y, dtype=float)
+        for f in layout.fields:
+            o = layout.offsets[f.name]
+            y[o:o + f.size] *= self.c ** OUTPUT_EXPONENT[f.name]
+        return y

@@ -179,6 +179,11 @@ def render(cfg, dt_max=None, config_label=None):
  *                                registers every parameter, e.g. a PARAM_ADD per row)
  * VTOLGEN_PARAM_INFO_INIT        the same rows for `const vtolgen_param_info t[] = ...;`
  *                                (index: position in the struct as a flat vtolgen_real array)
+ * VTOLGEN_EXPORT_LENGTH_UNIT     the length unit c, m, the parameters are flown in: the
+ *                                config's [gains] saturation_width (the length-unit
+ *                                extension, vtolgen_units.h): vtolgen_units_params(&prm, c,
+ *                                &prm_c) before init, vtolgen_units_step(&rt, c, ...) each
+ *                                period; 1 is the paper's law (vtolgen_rt_step, bit for bit)
  * lo, hi: the range init checks for that number (an SPD matrix is checked as a whole). */
 #ifndef VTOLGEN_EXPORTED_PARAMS_H
 #define VTOLGEN_EXPORTED_PARAMS_H
@@ -188,6 +193,7 @@ def render(cfg, dt_max=None, config_label=None):
 #define VTOLGEN_EXPORT_CONFIG_PATH {_c_string(str(label))}
 #define VTOLGEN_EXPORT_CONFIG_SHA256 "{sha}"
 #define VTOLGEN_PARAMS_COUNT {len(R)}u
+#define VTOLGEN_EXPORT_LENGTH_UNIT {lit(getattr(cfg, "saturation_width", 1.0))}
 
 #define VTOLGEN_EXPORT_RT_PARAMS {{ \\
   .cfg = {{ \\

@@ -199,6 +199,12 @@ def derived_constants(values, n):
     return np.asarray(fn(CONFIG.pack(values))).reshape(-1)
 
 
+def _unit_note(c):
+    return (f" [in the length unit of gains.saturation_width = {c:g} m, where the runtime "
+            f"checks it: lengths, velocities and accelerations / {c:g}, torques and inertia "
+            f"/ {c:g}^2]")
+
+
 def check_config(cfg, precision="double", dt_max=None, where=None):
     """Every parameter requirement of the runtime (vtolgen_rt_init), in its order; raises the
     first ValidationError. cfg: a derive.config.Config. dt_max: checked when given (only the
@@ -206,6 +212,16 @@ def check_config(cfg, precision="double", dt_max=None, where=None):
     parameter in float: a value beyond its range is reported as an overflow)."""
     dtype = DTYPES[precision]
     path = where or getattr(cfg, "path", None)
+    c = getattr(cfg, "saturation_width", 1.0)
+    if c != 1.0:
+        # the length-unit extension (derive/units.py): the runtime is initialized in the unit
+        # c (vtolgen_units_params), so its rules apply there; the message says so
+        from vtolgen.derive.units import in_flight_unit
+        try:
+            check_config(in_flight_unit(cfg), precision, dt_max, where)
+        except ValidationError as e:
+            raise ValidationError(e.status, e.what + _unit_note(c), e.where) from None
+        return cfg
     check_projection_n(cfg.n, f"{path}: projection.n" if path else "projection.n")
     vals = dict(cfg.values)
     vals["delta_r"], vals["delta_rz"] = cfg.bounds["delta_r"], cfg.bounds["delta_rz"]
@@ -359,8 +375,20 @@ def check_step_inputs(x, est, ref, cfg, precision="double", where=None):
     """The step guards of vtolgen_rt_step on one evaluation point, in their order (ERR_STATE,
     ERR_SETPOINT, ERR_QUAT_NORM), then the estimates (ERR_ESTIMATES: finite and inside their
     balls). Returns x with q normalized, as the runtime does."""
-    from vtolgen.derive.params import projection_bounds
+    from vtolgen.derive import units
     x, est, ref = (np.asarray(a, dtype=np.float64) for a in (x, est, ref))
+    c = units.flight_unit(cfg)
+    if c != 1.0:
+        # the length-unit extension: vtolgen_units_step's guards see the scaled inputs
+        u = units.LengthUnit(c)
+        try:
+            xu = check_step_inputs(u.state_in(x), u.estimates_in(est), u.reference_in(ref),
+                                   units.in_flight_unit(cfg), precision, where)
+        except ValidationError as e:
+            raise ValidationError(e.status, e.what + _unit_note(c), e.where) from None
+        x = x.copy()
+        x[6:10] = xu[6:10]
+        return x
     _bounded(x, STATE_KEYS, "ERR_STATE", where, precision)
     _bounded(ref, SETPOINT_KEYS, "ERR_SETPOINT", where, precision)
     qn = math.sqrt(float(np.sum(x[6:10] ** 2)))
@@ -370,7 +398,7 @@ def check_step_inputs(x, est, ref, cfg, precision="double", where=None):
     x[6:10] *= 1.0 / qn   # one division, four products: the operations of the runtime
     if not np.all(np.isfinite(est)):
         raise ValidationError("ERR_ESTIMATES", "an estimate is not finite", where)
-    for (key, _), bound, k in zip(ESTIMATE_KEYS, projection_bounds(cfg.values), range(3)):
+    for (key, _), bound, k in zip(ESTIMATE_KEYS, units.si_projection_bounds(cfg), range(3)):
         nrm = float(np.linalg.norm(est[3 * k:3 * k + 3]))
         if not nrm <= bound:
             raise ValidationError("ERR_ESTIMATES", f"||{key}|| = {nrm:.6g} > delta + eps_alpha "

@@ -59,7 +59,8 @@ def _one(job, downsample=True):
     except OSError:
         pass
     cfg, c = unit if unit else (config_mod.load(CONFIGS / f"{vehicle}.toml"), None)
-    r = F.fly(vehicle, scen, kind, cfg, duration=duration, length_unit=c)
+    # the tuned config of run_unit carries its width (gains.saturation_width = c)
+    r = F.fly(vehicle, scen, kind, cfg, duration=duration)
     step = max(1, len(r["t"]) // 3000) if downsample else 1
     return {"vehicle": vehicle, "scenario": scen, "controller": kind, "exit": r["exit"],
             "length_unit": c,

@@ -12,7 +12,7 @@ import numpy as np
 
 from vtolgen import validation
 from vtolgen.paths import GENERATED
-from vtolgen.derive import chain
+from vtolgen.derive import chain, units
 from vtolgen.derive.generate import build_functions
 from vtolgen.derive.params import derived_layout
 
@@ -94,7 +94,36 @@ class CBackend:
         return chain.OUTPUTS.pack(vals)
 
 
+class UnitBackend:
+    """A backend of the length-unit extension (derive/units.py): the controller of a config
+    with a [gains] saturation_width c evaluated in the unit c (the config converted,
+    units.in_flight_unit; the state, estimates and reference divided by c^e on the way in,
+    the outputs multiplied on the way out), as runtime/vtolgen_units.h runs it. Inputs and
+    outputs in the config's unit (SI), like any backend."""
+
+    def __init__(self, inner, c):
+        self.inner, self.unit = inner, units.LengthUnit(c)
+        self.name = inner.name
+        self.precision = getattr(inner, "precision", "double")
+
+    def _in(self, x, est, ref):
+        u = self.unit
+        return u.state_in(x), u.estimates_in(est), u.reference_in(ref)
+
+    def step(self, x, est, ref):
+        return self.unit.outputs_out(self.inner.step(*self._in(x, est, ref)), chain.STEP_OUTPUTS)
+
+    def evaluate(self, x, est, ref):
+        return self.unit.outputs_out(self.inner.evaluate(*self._in(x, est, ref)), chain.OUTPUTS)
+
+
 def make_backend(cfg, backend="c", precision="double", generated=None):
+    """A backend by name for cfg; a config with a [gains] saturation_width (the length-unit
+    extension) gets the backend of its flight unit behind UnitBackend."""
+    c = units.flight_unit(cfg)
+    if c != 1.0:
+        return UnitBackend(make_backend(units.in_flight_unit(cfg), backend, precision,
+                                        generated), c)
     if backend == "casadi":
         if precision != "double":
             raise ValueError("the casadi backend evaluates in double only")

@@ -18,7 +18,9 @@ flight stack runs it, for the closed-loop simulation and the tests.
 length_unit=c (the length-unit extension, runtime/vtolgen_units.h, derive/units.py): the C
 converts the SI parameters to the unit c (vtolgen_units_params) and every call goes through
 vtolgen_units_*: inputs, outputs and estimates stay SI here, the runtime runs in the unit c
-(saturation widths c m and c m/s). None: the runtime's own functions, the paper's widths.
+(saturation widths c m and c m/s). None: the config's [gains] saturation_width when it has
+one (the same path; giving both is refused), else the runtime's own functions, the paper's
+widths.
 
 Layouts (derive/chain.py): state = STATE (p, v, q scalar first body FRD -> NED, omega FRD),
 13 numbers; setpoint = REFERENCE (r, r', r'', r''', r'''' NED, then the heading psi, psi',
@@ -105,7 +107,14 @@ def rt_params_vector(cfg, dt_max):
 
 
 def clip_radii(cfg, dtype=np.float64):
-    """rho_1..3 of the header's section 4, computed in `dtype` as the C does."""
+    """rho_1..3 of the header's section 4, computed in `dtype` as the C does; with a [gains]
+    saturation_width c (length-unit extension) those of the runtime in the unit c, given in
+    the config's unit (times c, c, c^2)."""
+    c = units.flight_unit(cfg)
+    if c != 1.0:
+        rho = clip_radii(units.in_flight_unit(cfg), dtype)
+        return np.array([r * dtype(c) ** e for r, e in zip(rho, units.ESTIMATE_EXPONENT)],
+                        dtype=dtype)
     v = {k: dtype(cfg.values[k]) for k in ("delta_a", "k_theta", "delta_b")}
     e = np.asarray(cfg.values["eps_alpha"], dtype=np.float64).astype(dtype)
     keep = dtype(1) - dtype(CLIP_SHRINK_EPS) * np.finfo(dtype).eps
@@ -154,7 +163,12 @@ class Runtime:
     def __init__(self, cfg, precision="double", dt_max=0.1, generated=None, length_unit=None):
         if precision not in ("double", "float"):
             raise ValueError(f"precision must be 'double' or 'float', not {precision!r}")
-        self.unit = None if length_unit is None else units.check_unit(length_unit)
+        width = units.flight_unit(cfg)
+        if length_unit is not None and width != 1.0:
+            raise ValueError(f"{cfg.path}: gains.saturation_width = {width:g} sets the length "
+                             f"unit already; do not pass length_unit as well")
+        self.unit = (None if length_unit is None and width == 1.0 else
+                     units.check_unit(width if length_unit is None else length_unit))
         from vtolgen import validation
         gdir = Path(generated or GENERATED)
         validation.check_generated(cfg, gdir, "the C runtime")

@@ -263,8 +263,12 @@ def theorem1_verdicts(res, cfg, v2=None):
 def gain_conditions(cfg):
     """The hypotheses of Theorem 1 for the config (verify/gains/conditions.py): whether (62)-(63)
     can hold (an eps_q interval exists), mu_d3_bar of (59), and the verdict over every row of
-    kind "condition" (signs, symmetry, Assumptions 1-2 against the plant, (59), (62), (63))."""
+    kind "condition" (signs, symmetry, Assumptions 1-2 against the plant, (59), (62), (63)).
+    With a [gains] saturation_width c (the length-unit extension) they are those of the unit
+    c, where the runtime runs the paper's law (mu_d3_bar then in units of c m/s^2)."""
+    from vtolgen.derive.units import in_flight_unit
     from vtolgen.verify.gains import conditions as gains
+    cfg = in_flight_unit(cfg)
     eps_q, interval = gains.eps_q_choice(cfg)
     mu3 = float(gains.mu_d3_bar_59(cfg))
     rows, _ = gains.evaluate(cfg, extremes=False)

@@ -34,7 +34,7 @@ from vtolgen.derive import chain
 from vtolgen.derive.actuators import actuator_limits
 
 from vtolgen.verify.closed_loop import plant as plant_mod
-from vtolgen.derive.params import projection_bounds as params_projection_bounds
+from vtolgen.derive.units import flight_unit, in_flight_unit, si_projection_bounds
 
 from vtolgen.verify.bindings.backends import SINGULAR_TOL
 from vtolgen.verify.bindings.runtime import clip_radii, euler_clip
@@ -58,8 +58,9 @@ class SimulationError(RuntimeError):
 
 def projection_bounds(cfg):
     """delta_i + eps_alpha[i]: the bounds ||theta_i_hat|| < delta_i + eps_alpha[i] of Section IV
-    (one margin per estimate; derive/params.py projection_bounds)."""
-    return params_projection_bounds(cfg.values)
+    (one margin per estimate; derive/params.py projection_bounds), with the config's saturation
+    width when it has one (the length-unit extension: derive/units.py si_projection_bounds)."""
+    return si_projection_bounds(cfg)
 
 
 def discrete_adaptation(est, rates, dt, rho):
@@ -466,18 +467,21 @@ def lyapunov_V2_66(res, cfg):
               + 1/(2 gamma_theta1) theta1~^T theta1~,  theta1~ = theta_a - theta1_hat - k_theta z(v~) (28)
     V2 = V1 + 1/2 Omega~^T I_b Omega~ + 1/(2 gamma_theta2) theta2~^T theta2~
             + 1/(2 gamma_theta3) theta3~^T theta3~,  Omega~ = Omega - Omega_d (11).
-    Needs the logged outputs (q_tilde, omega_d) of the adaptive controller."""
+    Needs the logged outputs (q_tilde, omega_d) of the adaptive controller. With a [gains]
+    saturation_width c (the length-unit extension) V2 is that of the unit c, where the runtime
+    runs the paper's law: lengths and accelerations / c, torques and inertia / c^2."""
     if res.outputs is None:
         raise ValueError("V2 needs the adaptive controller's logged outputs")
-    v = cfg.values
-    pt, vt = res.p_err, res.v_err
+    c = flight_unit(cfg)
+    v = in_flight_unit(cfg).values
+    pt, vt = res.p_err / c, res.v_err / c
     Gv, Ib = np.asarray(v["Gamma_v"]), np.asarray(v["inertia"])
     qt0 = res.outputs[:, O_QT]
     Od = res.outputs[:, O_OD:O_OD + 3]
     Wt = res.x[:, 10:13] - Od
-    th1 = res.theta_a - res.z[:, 0:3] - v["k_theta"] * z_29(vt)
-    th2 = res.theta_a - res.z[:, 3:6]
-    th3 = res.theta_b - res.z[:, 6:9]
+    th1 = (res.theta_a - res.z[:, 0:3]) / c - v["k_theta"] * z_29(vt)
+    th2 = (res.theta_a - res.z[:, 3:6]) / c
+    th3 = (res.theta_b - res.z[:, 6:9]) / c ** 2
     V1 = (v["k1"] * np.sqrt(1 + np.sum(pt * pt, 1)) + 0.5 * np.einsum("ki,ij,kj->k", vt, Gv, vt)
           + 2 * v["gamma_q"] * (1 - qt0) + np.sum(th1 * th1, 1) / (2 * v["gamma_theta1"]))
     return (V1 + 0.5 * np.einsum("ki,ij,kj->k", Wt, Ib, Wt) + np.sum(th2 * th2, 1) / (2 * v["gamma_theta2"])

@@ -569,11 +569,14 @@ def tune_in_length_unit(cfg, c, limits, **kw):
     the extension): cfg (SI) and limits (SI) converted, `tune` there (its manoeuvre still
     starts 1.5 m away, in metres), the result converted back. Returns (the tuned config in SI
     with the gains for the unit c, the best Candidate (gains in the unit), the slowest time
-    constant, s, the manoeuvre's peak thrust (N) and torques (N m))."""
+    constant, s, the manoeuvre's peak thrust (N) and torques (N m)). The tuned config carries
+    [gains] saturation_width = c (whatever width cfg had), so every front-end flies it in
+    that unit."""
     c = units.check_unit(c)
     cu = units.in_length_unit(cfg, c)
+    cu.saturation_width = 1.0
     best, _, _ = tune(cu, limits=limits.in_length_unit(c), **kw)
-    tuned = units.in_length_unit(config_with(cu, best.gains), 1.0 / c)
-    tuned.length_unit = 1.0
+    tuned = units.with_saturation_width(config_with(cu, best.gains), c)
+    tuned.length_unit = cfg.length_unit
     return (tuned, best, 1.0 / best.sigma, best.peak_thrust * c,
             np.asarray(best.peak_torque) * c ** 2)

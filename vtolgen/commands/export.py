@@ -48,8 +48,14 @@ def function_source(cfg, dt_max, function, banner, plant=False):
     """C source of `static void FUNCTION(vtolgen_rt_params *p)` (every number of
     vtolgen_rt_params, as in VTOLGEN_EXPORT_RT_PARAMS); with `plant`, also `static void
     FUNCTION_plant(vtolgen_real F_d[3], vtolgen_real *eps_M)`: the [plant] disturbance."""
-    lines = [banner, '#include "vtolgen_runtime.h"\n', f"/* from {Path(cfg.path).name} */",
-             f"static void {function}(vtolgen_rt_params *p)\n{{"]
+    lines = [banner, '#include "vtolgen_runtime.h"\n', f"/* from {Path(cfg.path).name} */"]
+    c = getattr(cfg, "saturation_width", 1.0)
+    if c != 1.0:   # the length-unit extension (vtolgen_units.h): the unit goes with the numbers
+        lines.append(f"/* gains.saturation_width = {c:.17g} m (length-unit extension): fly "
+                     f"these SI parameters with vtolgen_units_params / vtolgen_units_step and "
+                     f"c = {function.upper()}_LENGTH_UNIT */\n"
+                     f"#define {function.upper()}_LENGTH_UNIT {export.lit(c)}")
+    lines.append(f"static void {function}(vtolgen_rt_params *p)\n{{")
     lines += [f"  p->{m} = {v};" for m, v in assignments(cfg, dt_max)]
     lines.append("}\n")
     if plant:

@@ -11,6 +11,7 @@ margin, pass/fail, kind), the eps_q the tool chose, and the hover linearization
 (verify/gains/linearize.py: eigenvalues, neutral directions, the slowest mode's time constant and
 the states it lives in). --strict exits 1 when a condition, lemma or limit fails.
 """
+import argparse
 import dataclasses
 import json
 import math
@@ -74,6 +75,11 @@ def add_arguments(p):
                    help="with --tune and a loop model: every channel stays stable with DEG of "
                         "extra phase lag (default 30; 0 <= DEG < 90)")
     p.add_argument("--write", metavar="FILE", help="with --tune: write the tuned config to FILE")
+    p.add_argument("--saturation-width", type=float, metavar="M",
+                   help="length-unit extension (derive/units.py): analyse (and with --tune tune) "
+                        "the config with saturations z (29), phi (30) of width M m, M m/s "
+                        "instead of its [gains] saturation_width (default: the config's; 1 is "
+                        "the paper's); --write then writes it")
     p.add_argument("--rate", type=float, metavar="HZ",
                    help="control rate of the sampled-loop analysis (default: [runtime] rate_hz "
                         "of the config; none: continuous only)")
@@ -259,6 +265,9 @@ def toml_of(cfg):
     for sec, keys in secs.items():
         lines.append(f"[{sec}]")
         lines += [f"{k} = {value_of(k)}" for k in keys]
+        if sec == "gains" and getattr(cfg, "saturation_width", 1.0) != 1.0:
+            lines.append(f"saturation_width = {val(cfg.saturation_width)}   # length-unit "
+                         f"extension (derive/units.py)")
         if sec == "vehicle":
             lines += [f"{k} = {val(x)}" for k, x in (cfg.limits or {}).items()]
             if cfg.motors is not None:
@@ -370,6 +379,8 @@ def tune_limits(cfg, args):
         try:
             lim.max_torque = tuple(float(x) for x in args.max_torque.split(","))
             assert len(lim.max_torque) == 3 and all(x > 0 for x in lim.max_torque)
+            c = getattr(args, "saturation_width", None) or 1.0   # the length-unit extension
+            lim.max_torque = tuple(x / c ** 2 for x in lim.max_torque)
         except (ValueError, AssertionError):
             raise OptionError(f"--max-torque: expected three positive numbers X,Y,Z, got "
                              f"{args.max_torque!r}") from None
@@ -425,7 +436,12 @@ def run_tune(cfg, args, out):
     bind = binding_limits(cfg, best, args.tune, lim, free=free_gains(fixed))
     out.write(binding_report(bind))
     if args.write:
-        Path(args.write).write_text(toml_of(tuned))
+        c = getattr(args, "saturation_width", None) or 1.0
+        if c != 1.0:   # the length-unit extension: back to SI, carrying the width
+            from vtolgen.derive.units import with_saturation_width
+            Path(args.write).write_text(toml_of(with_saturation_width(tuned, c)))
+        else:
+            Path(args.write).write_text(toml_of(tuned))
         out.write(f"  wrote {args.write}\n")
     return tuned, {"mode": args.tune, "gains": best.gains, "feasible": best.feasible,
                    "time_constant": 1 / best.sigma, "limits": lim.__dict__,
@@ -443,10 +459,44 @@ def run(args):
         print(f"vtolgen gains: {e}", file=sys.stderr)
         return 2
     try:
+        cfg, args = in_flight_unit(cfg, args, out)
+    except (validation.ValidationError, OptionError) as e:
+        print(f"vtolgen gains: {e}", file=sys.stderr)
+        return 2
+    try:
         return analyse(cfg, args, out)
     except OptionError as e:
         print(f"vtolgen gains: {e}", file=sys.stderr)
         return 2
+
+
+def in_flight_unit(cfg, args, out):
+    """A config with a [gains] saturation_width c (the length-unit extension, derive/units.py)
+    is analysed and tuned where the runtime flies it, in the unit of c metres: the config
+    converted (units.in_flight_unit), the options with a length too (--max-thrust / c,
+    --max-torque / c^2, in tune_limits), said in a line first; --write converts back to SI.
+    Without a width: (cfg, args) unchanged."""
+    from vtolgen.derive import units
+    if args.saturation_width is not None:
+        try:
+            w = units.check_unit(args.saturation_width, "--saturation-width")
+        except ValueError as e:
+            raise OptionError(str(e)) from None
+        cfg = dataclasses.replace(cfg, saturation_width=w)
+        from vtolgen import validation
+        validation.check_config(cfg, "double")   # the runtime's rules, in that unit
+    c = units.flight_unit(cfg)
+    args = argparse.Namespace(**vars(args))
+    args.saturation_width = c
+    if c == 1.0:
+        return cfg, args
+    out.write(f"length-unit extension: gains.saturation_width = {c:g} m, so everything below "
+              f"is in the unit of {c:g} m the runtime flies the paper's law in (lengths, "
+              f"velocities, accelerations and thrust / {c:g}, torques and inertia / {c:g}^2; "
+              f"gains, rates, time constants and margins unchanged)\n\n")
+    if args.max_thrust is not None:
+        args.max_thrust = args.max_thrust / c
+    return units.in_flight_unit(cfg), args
 
 
 def analyse(cfg, args, out):
