@@ -107,3 +107,37 @@ def test_heading_is_flown(cfg):
     assert not res.diverged
     assert abs(res.yaw_deg - 90.0) < 1.0, res.yaw_deg
     assert set(res.results) == {"OK", "HELD"}
+
+
+def test_length_unit_core_is_the_core_in_that_unit(cfg):
+    """The length-unit extension in the Crazyflie core (vtolgen_cf_init_unit, a config with
+    [gains] saturation_width c): its command is that of the plain core run on the config
+    converted to the unit c (Python's conversion, derive/units.py) and fed lengths divided by
+    c, brought back to SI (thrust times c, torque times c^2), to rounding (the C converts the
+    parameters itself); the same core at c = 1 differs from it; a bad unit is refused."""
+    import dataclasses
+    from vtolgen.derive import units
+    c = 0.5
+    wide = dataclasses.replace(cfg, saturation_width=c)
+    a = CrazyflieCore(wide, "double")
+    b = CrazyflieCore(units.in_flight_unit(wide), "double")
+    plain = CrazyflieCore(cfg, "double")
+    assert a.length_unit == c and b.length_unit == plain.length_unit == 1.0
+    st = {"position": (0.4, -0.3, 0.8), "velocity": (0.2, 0.1, -0.1),
+          "quat": tuple(np.array([0.05, -0.03, 0.2, 0.98]) / np.linalg.norm([0.05, -0.03, 0.2, 0.98])),
+          "gyro_deg": (3.0, -2.0, 1.0)}
+    sp = {"position": (0.0, 0.0, 1.0), "velocity": (0.1, 0.0, 0.0), "yaw_deg": 20.0}
+    scaled = lambda d: {k: (tuple(x / c for x in v) if k in ("position", "velocity") else v)
+                        for k, v in d.items()}
+    for tick in range(0, 40, 2):
+        ra, ta, ua = a.update(sp, st, tick)
+        rb, tb, ub = b.update(scaled(sp), scaled(st), tick)
+        rp, tp, up = plain.update(sp, st, tick)
+        assert ra == rb == rp == "OK"
+        assert ta == pytest.approx(c * tb, rel=1e-12)
+        assert np.allclose(ua, c ** 2 * ub, rtol=1e-11, atol=1e-18)
+    assert not np.allclose(ua, up, rtol=1e-3)          # the width changes the command
+    assert np.allclose(a.estimates[0:6], b.estimates[0:6], rtol=1e-11, atol=1e-18)
+    for bad in (0.0, -1.0, math.inf, math.nan):
+        with pytest.raises(CrazyflieCoreError, match="ERR_PARAMS.*ERR_LENGTH_UNIT"):
+            CrazyflieCore(cfg, "double", length_unit=bad)

@@ -1,6 +1,7 @@
 /* SPDX-License-Identifier: BSD-3-Clause */
 /* controller_vtolgen.c — the pure C core of the Crazyflie controller (controller_vtolgen.h):
- * setpoint modes, take-over, subsampling, NWU/FLU/deg-s mapping around vtolgen_rt_step. */
+ * setpoint modes, take-over, subsampling, NWU/FLU/deg-s mapping around vtolgen_rt_step, and
+ * the length-unit extension's scaling (vtolgen_units.h) around it when the unit is not 1. */
 #include "controller_vtolgen.h"
 
 #include <string.h>
@@ -20,18 +21,52 @@ int vtolgen_cf_handles(const vtolgen_cf_setpoint *setpoint)
 vtolgen_cf_result vtolgen_cf_init(vtolgen_cf *self, const vtolgen_rt_params *prm,
                                   uint32_t main_rate_hz, uint32_t control_rate_hz)
 {
+  return vtolgen_cf_init_unit(self, prm, VTOLGEN_R(1.0), main_rate_hz, control_rate_hz);
+}
+
+/* prm (SI) in the object's unit, in the work buffer prm_unit; c = 1: prm itself */
+static const vtolgen_rt_params *params_in_unit(vtolgen_cf *self, const vtolgen_rt_params *prm)
+{
+  if (!self->scaled) return prm;
+  self->last_status = vtolgen_units_params(prm, self->length_unit, &self->prm_unit);
+  return self->last_status == VTOLGEN_RT_OK ? &self->prm_unit : (const vtolgen_rt_params *)0;
+}
+
+vtolgen_cf_result vtolgen_cf_init_unit(vtolgen_cf *self, const vtolgen_rt_params *prm,
+                                       vtolgen_real c, uint32_t main_rate_hz,
+                                       uint32_t control_rate_hz)
+{
+  const vtolgen_rt_params *p;
   if (!self || !prm) return VTOLGEN_CF_ERR_NULL;
   memset(self, 0, sizeof *self);
   if (main_rate_hz == 0U || control_rate_hz == 0U || control_rate_hz > main_rate_hz
       || main_rate_hz % control_rate_hz != 0U)
     return VTOLGEN_CF_ERR_RATE;
-  self->last_status = vtolgen_rt_init(&self->rt, prm);
+  self->last_status = vtolgen_units_check(c);
+  if (self->last_status != VTOLGEN_RT_OK) return VTOLGEN_CF_ERR_PARAMS;
+  self->length_unit = c;
+  self->scaled = c < VTOLGEN_R(1.0) || c > VTOLGEN_R(1.0);
+  p = params_in_unit(self, prm);
+  if (!p) return VTOLGEN_CF_ERR_PARAMS;
+  self->last_status = vtolgen_rt_init(&self->rt, p);
   if (self->last_status != VTOLGEN_RT_OK) return VTOLGEN_CF_ERR_PARAMS;
   self->divider = main_rate_hz / control_rate_hz;
   self->dt_tick = VTOLGEN_R(1.0) / (vtolgen_real)main_rate_hz;
   self->last_result = VTOLGEN_CF_OK;
   self->magic = VTOLGEN_CF_MAGIC;
   return VTOLGEN_CF_OK;
+}
+
+vtolgen_rt_status vtolgen_cf_set_params(vtolgen_cf *self, const vtolgen_rt_params *prm)
+{
+  const vtolgen_rt_params *p;
+  if (!self || !prm) return VTOLGEN_RT_ERR_NULL;
+  if (self->magic != VTOLGEN_CF_MAGIC) return VTOLGEN_RT_ERR_NOT_INITIALIZED;
+  if (!self->scaled) return vtolgen_rt_set_params(&self->rt, prm);
+  if (vtolgen_units_params(prm, self->length_unit, &self->prm_unit) != VTOLGEN_RT_OK)
+    return VTOLGEN_RT_ERR_LENGTH_UNIT;   /* not reached: the unit was checked at init */
+  p = &self->prm_unit;
+  return vtolgen_rt_set_params(&self->rt, p);
 }
 
 /* Heading about NWU +z of a scalar-last body -> world quaternion (yaw of a z-y-x sequence). */
@@ -128,7 +163,12 @@ vtolgen_cf_result vtolgen_cf_update(vtolgen_cf *self, const vtolgen_cf_setpoint 
   state_from_cf(&self->x_nwu, &self->x, state);
   reference_from_setpoint(&self->ref, setpoint, self->yaw, yaw_rate);
   self->psi = self->ref.psi;
+  if (self->scaled) {  /* the length-unit extension: into the unit c (vtolgen_units.h) */
+    vtolgen_units_state_in(self->length_unit, self->x.p, self->x.v);
+    vtolgen_units_reference_in(self->length_unit, &self->ref);
+  }
   self->last_status = vtolgen_rt_step(&self->rt, &self->x, &self->ref, self->dt, &self->out);
+  if (self->scaled) vtolgen_units_outputs_out(self->length_unit, &self->out);
   self->cmd_thrust = self->out.thrust;  /* the defined fallback on an error status */
   vtolgen_frames_torque_to_flu(self->out.torque, self->cmd_torque);
   ++self->n_steps;

@@ -42,6 +42,13 @@
  *     zero torque); the estimates are untouched. The firmware glue then flies that tick
  *     with the firmware's PID controller.
  *
+ *   - Length unit (extension, runtime/vtolgen_units.h): initialized with vtolgen_cf_init_unit
+ *     and c != 1 (the config's gains.saturation_width, exported as
+ *     VTOLGEN_CF_DEFAULT_PARAMS_LENGTH_UNIT), the SI parameters are converted once and each
+ *     step's state and reference are divided by c, its outputs brought back to SI: the paper's
+ *     law with saturation widths c m and c m/s. The estimates in rt are in that unit (theta1_hat,
+ *     theta2_hat in c m/s^2, theta3_hat in c^2 N m). c = 1 (vtolgen_cf_init): nothing is scaled.
+ *
  * Memory: everything a step works on lives in the vtolgen_cf object (NED state, reference,
  * outputs, command); the update's own stack frame holds scalars only. No malloc, no globals.
  */
@@ -50,6 +57,7 @@
 
 #include <stdint.h>
 #include "vtolgen_frames.h"
+#include "vtolgen_units.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -104,6 +112,9 @@ typedef struct {
   vtolgen_real cmd_torque[3];        /* N m, body FLU */
   vtolgen_real yaw;                  /* the yaw commanded or held, rad about NWU +z (Heading) */
   vtolgen_real psi;                  /* the heading input of the last step, rad about NED +z */
+  vtolgen_real length_unit;          /* c, m: the length-unit extension (1: the paper's widths) */
+  int scaled;                        /* c != 1: the step scales in and out */
+  vtolgen_rt_params prm_unit;        /* work buffer: SI parameters converted to the unit c */
   vtolgen_real dt_tick;              /* 1 / main rate, s */
   vtolgen_real dt;                   /* dt of the last step, s */
   uint32_t divider;              /* main ticks per step */
@@ -120,6 +131,17 @@ typedef struct {
  * (vtolgen_rt_init; its status in last_status), zero the estimates, disengage. */
 vtolgen_cf_result vtolgen_cf_init(vtolgen_cf *self, const vtolgen_rt_params *prm,
                                   uint32_t main_rate_hz, uint32_t control_rate_hz);
+
+/* vtolgen_cf_init for the length-unit extension: prm in SI, flown in a unit of c metres (see
+ * the header comment). A c that is not finite and > 0: VTOLGEN_CF_ERR_PARAMS with
+ * last_status VTOLGEN_RT_ERR_LENGTH_UNIT. c = 1 is vtolgen_cf_init. */
+vtolgen_cf_result vtolgen_cf_init_unit(vtolgen_cf *self, const vtolgen_rt_params *prm,
+                                       vtolgen_real c, uint32_t main_rate_hz,
+                                       uint32_t control_rate_hz);
+
+/* New SI parameters in flight (vtolgen_rt_set_params in the object's unit): the status; when
+ * refused the parameters in force stay. ERR_NULL for a NULL pointer, ERR_NOT_INITIALIZED. */
+vtolgen_rt_status vtolgen_cf_set_params(vtolgen_cf *self, const vtolgen_rt_params *prm);
 
 /* One stabilizer tick (see the header comment). thrust and torque[3] receive the command
  * for every result but NOT_HANDLED and the ERR_ codes, where they are left unchanged. */

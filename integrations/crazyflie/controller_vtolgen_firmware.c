@@ -38,6 +38,18 @@
 #define VTOLGEN_CF_RATE_HZ RATE_500_HZ
 #endif
 
+/* The length unit c (m) the parameters are flown in: the length-unit extension (saturation
+ * widths c m and c m/s, vtolgen_units.h). `vtolgen export --function vtolgen_cf_default_params`
+ * defines VTOLGEN_CF_DEFAULT_PARAMS_LENGTH_UNIT for a config with [gains] saturation_width;
+ * absent, 1: the paper's law. */
+#ifndef VTOLGEN_CF_LENGTH_UNIT
+#ifdef VTOLGEN_CF_DEFAULT_PARAMS_LENGTH_UNIT
+#define VTOLGEN_CF_LENGTH_UNIT VTOLGEN_CF_DEFAULT_PARAMS_LENGTH_UNIT
+#else
+#define VTOLGEN_CF_LENGTH_UNIT VTOLGEN_R(1.0)
+#endif
+#endif
+
 /* An app needs appMain(); define VTOLGEN_CF_NO_APPMAIN if your app provides its own. */
 #ifndef VTOLGEN_CF_NO_APPMAIN
 void appMain(void)
@@ -63,7 +75,8 @@ void controllerOutOfTreeInit(void)
   g_apply_status = (uint8_t)VTOLGEN_RT_OK;
   /* refused parameters: controllerOutOfTreeTest fails (the firmware's self test reports it),
    * and every tick would go to the PID (the core answers ERR_NOT_INITIALIZED) */
-  if (vtolgen_cf_init(&g_cf, &g_staged, RATE_MAIN_LOOP, VTOLGEN_CF_RATE_HZ) != VTOLGEN_CF_OK)
+  if (vtolgen_cf_init_unit(&g_cf, &g_staged, VTOLGEN_CF_LENGTH_UNIT, RATE_MAIN_LOOP,
+                           VTOLGEN_CF_RATE_HZ) != VTOLGEN_CF_OK)
     g_apply_status = (uint8_t)g_cf.last_status;
   controllerPidInit();
 }
@@ -114,7 +127,7 @@ void controllerOutOfTree(control_t *control, const setpoint_t *setpoint, const s
 {
   vtolgen_cf_result r;
   if (g_apply) {  /* in-flight re-tuning: validated; on refusal the gains in force stay */
-    g_apply_status = (uint8_t)vtolgen_rt_set_params(&g_cf.rt, &g_staged);
+    g_apply_status = (uint8_t)vtolgen_cf_set_params(&g_cf, &g_staged);   /* SI, in the unit */
     g_apply = 0;
   }
   map_inputs(setpoint, sensors, state);
@@ -148,11 +161,11 @@ LOG_ADD(LOG_FLOAT, torqueX, &g_torque[0])
 LOG_ADD(LOG_FLOAT, torqueY, &g_torque[1])
 /** @brief Commanded torque about body z (N m) */
 LOG_ADD(LOG_FLOAT, torqueZ, &g_torque[2])
-/** @brief Estimate theta2_hat of F_d / m, x (m/s^2, controller frame NED: north = world +x) */
+/** @brief Estimate theta2_hat of F_d / m, x (m/s^2 / lengthUnit, controller frame NED: north = world +x) */
 LOG_ADD(LOG_FLOAT, th2N, &g_cf.rt.est.theta2[0])
-/** @brief Estimate theta2_hat of F_d / m, y (m/s^2, NED: east = world -y) */
+/** @brief Estimate theta2_hat of F_d / m, y (m/s^2 / lengthUnit, NED: east = world -y) */
 LOG_ADD(LOG_FLOAT, th2E, &g_cf.rt.est.theta2[1])
-/** @brief Estimate theta2_hat of F_d / m, z (m/s^2, NED: down = world -z) */
+/** @brief Estimate theta2_hat of F_d / m, z (m/s^2 / lengthUnit, NED: down = world -z) */
 LOG_ADD(LOG_FLOAT, th2D, &g_cf.rt.est.theta2[2])
 /** @brief Heading input of the last step (rad about NED down: -yaw) */
 LOG_ADD(LOG_FLOAT, psi, &g_cf.psi)
@@ -203,6 +216,8 @@ PARAM_ADD(PARAM_FLOAT, epsTh3, &g_staged.cfg.eps_alpha[2])
 PARAM_ADD(PARAM_UINT8, apply, &g_apply)
 /** @brief Result of the last apply (0: accepted) */
 PARAM_ADD(PARAM_UINT8 | PARAM_RONLY, applyStatus, &g_apply_status)
+/** @brief Length unit c (m) of the length-unit extension: saturation widths c m, c m/s (1: the paper's); set at build time (VTOLGEN_CF_LENGTH_UNIT) */
+PARAM_ADD(PARAM_FLOAT | PARAM_RONLY, lengthUnit, &g_cf.length_unit)
 PARAM_GROUP_STOP(vtolgen)
 
 #else

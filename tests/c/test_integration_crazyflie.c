@@ -456,9 +456,77 @@ static void test_names(tio_counts *c)
             "last_status of NULL: ERR_NULL");
 }
 
+/* --- the length-unit extension: vtolgen_cf_init_unit, vtolgen_cf_set_params --------------- */
+
+static void test_length_unit(tio_counts *c)
+{
+  vtolgen_cf a, b;
+  vtolgen_rt_params prm, prm_u;
+  vtolgen_cf_state st;
+  vtolgen_cf_setpoint sp;
+  vtolgen_real ta, tb, ua[3], ub[3];
+  const vtolgen_real unit = VTOLGEN_R(0.5);
+  int k, same = 1, scaled = 1, differs = 0;
+  vtolgen_test_params(&prm);
+  hover_inputs(&st, &sp);
+  tio_check(c, vtolgen_cf_init_unit(&a, &prm, ZERO, MAIN, 500U) == VTOLGEN_CF_ERR_PARAMS
+               && a.last_status == VTOLGEN_RT_ERR_LENGTH_UNIT && a.magic != VTOLGEN_CF_MAGIC,
+            "unit", "c = 0: ERR_PARAMS, last_status ERR_LENGTH_UNIT, not initialized");
+  tio_check(c, vtolgen_cf_init_unit(&a, &prm, -unit, MAIN, 500U) == VTOLGEN_CF_ERR_PARAMS,
+            "unit", "c < 0 refused");
+  tio_check(c, vtolgen_cf_set_params(&a, &prm) == VTOLGEN_RT_ERR_NOT_INITIALIZED
+               && vtolgen_cf_set_params((vtolgen_cf *)0, &prm) == VTOLGEN_RT_ERR_NULL,
+            "unit", "set_params: not initialized, NULL");
+  /* c = 1 is vtolgen_cf_init, bit for bit */
+  (void)vtolgen_cf_init(&a, &prm, MAIN, 500U);
+  (void)vtolgen_cf_init_unit(&b, &prm, ONE, MAIN, 500U);
+  for (k = 0; k < 20; ++k) {
+    st.position[0] = VTOLGEN_R(0.1) + VTOLGEN_R(0.01) * (vtolgen_real)k;
+    (void)vtolgen_cf_update(&a, &sp, &st, (uint32_t)k, &ta, ua);
+    (void)vtolgen_cf_update(&b, &sp, &st, (uint32_t)k, &tb, ub);
+    same &= ta == tb && ua[0] == ub[0] && ua[1] == ub[1] && ua[2] == ub[2];
+  }
+  tio_check(c, same && !b.scaled, "unit", "c = 1: the commands of vtolgen_cf_init, bit for bit");
+  /* c = 0.5 against the core at c = 1 on the parameters converted by the C (vtolgen_units_params)
+   * and fed the lengths divided by c: the same runtime on the same numbers, bit for bit
+   * (c a power of two: every scaling exact) */
+  (void)vtolgen_units_params(&prm, unit, &prm_u);
+  tio_check(c, vtolgen_cf_init_unit(&a, &prm, unit, MAIN, 500U) == VTOLGEN_CF_OK && a.scaled
+               && a.length_unit == unit, "unit", "c = 0.5: initialized, scaled");
+  (void)vtolgen_cf_init(&b, &prm_u, MAIN, 500U);
+  for (k = 0; k < 20; ++k) {
+    vtolgen_cf_state su = st;
+    vtolgen_cf_setpoint pu = sp;
+    int i;
+    st.position[0] = VTOLGEN_R(0.1) + VTOLGEN_R(0.01) * (vtolgen_real)k;
+    su.position[0] = st.position[0];
+    for (i = 0; i < 3; ++i) {
+      su.position[i] = st.position[i] / unit;
+      su.velocity[i] = st.velocity[i] / unit;
+      pu.position[i] = sp.position[i] / unit;
+    }
+    (void)vtolgen_cf_update(&a, &sp, &st, (uint32_t)k, &ta, ua);
+    (void)vtolgen_cf_update(&b, &pu, &su, (uint32_t)k, &tb, ub);
+    scaled &= ta == tb * unit && ua[0] == ub[0] * unit * unit && ua[1] == ub[1] * unit * unit
+              && ua[2] == ub[2] * unit * unit;
+    differs |= ua[1] != ZERO;
+  }
+  tio_check(c, scaled && differs, "unit", "c = 0.5: the core in the unit, scaled back, bit for bit");
+  /* in-flight parameters in SI, converted: a refused set keeps the gains in force */
+  prm.cfg.gamma_q = -ONE;
+  tio_check(c, vtolgen_cf_set_params(&a, &prm) == VTOLGEN_RT_ERR_GAMMA_Q
+               && a.rt.prm.cfg.gamma_q == prm_u.cfg.gamma_q, "unit", "set_params refused: kept");
+  vtolgen_test_params(&prm);
+  prm.cfg.gamma_q *= VTOLGEN_R(2.0);
+  tio_check(c, vtolgen_cf_set_params(&a, &prm) == VTOLGEN_RT_OK
+               && a.rt.prm.cfg.gamma_q == prm.cfg.gamma_q / (unit * unit), "unit",
+            "set_params accepted: gamma_q in the unit (/ c^2)");
+}
+
 int main(void)
 {
   tio_counts c = {0, 0};
+  test_length_unit(&c);
   test_golden(&c);
   test_init(&c);
   test_not_handled(&c);

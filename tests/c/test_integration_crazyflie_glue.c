@@ -132,8 +132,14 @@ int main(void)
       ok += stand_in_param_vtolgen[i].address == (void *)&g_staged.cfg.K_w[2][2];
     if (strcmp(stand_in_param_vtolgen[i].name, "apply") == 0)
       ok += stand_in_param_vtolgen[i].address == (void *)&g_apply && stand_in_param_vtolgen[i].type == PARAM_UINT8;
+    if (strcmp(stand_in_param_vtolgen[i].name, "lengthUnit") == 0)
+      ok += stand_in_param_vtolgen[i].address == (void *)&g_cf.length_unit
+            && stand_in_param_vtolgen[i].type == (PARAM_FLOAT | PARAM_RONLY);
   }
-  tio_check(&c, ok == 2, "glue", "parameter group: Kwz and apply at their objects");
+  tio_check(&c, ok == 3, "glue", "parameter group: Kwz, apply and lengthUnit at their objects");
+  tio_check(&c, g_cf.length_unit == VTOLGEN_CF_LENGTH_UNIT
+                && g_cf.scaled == (VTOLGEN_CF_LENGTH_UNIT < VTOLGEN_R(1.0) || VTOLGEN_CF_LENGTH_UNIT > VTOLGEN_R(1.0)),
+            "glue", "the length unit of the exported parameters (the config's saturation_width; 1 without)");
   (void)&appMain;  /* the app entry point is defined (else this does not link) */
   tio_puts("crazyflie firmware glue host test\n");
   return tio_summary(&c);

@@ -21,6 +21,7 @@ import ctypes
 import numpy as np
 
 from vtolgen.paths import GENERATED, ROOT, RUNTIME
+from vtolgen.derive import units
 
 from vtolgen.verify.bindings.cbuild import shared_library
 from vtolgen.verify.bindings.runtime import RT_PARAMS_SIZE, rt_params_vector, runtime_sources
@@ -60,6 +61,8 @@ def core_library(precision="double"):
         lib.vtolgen_cf_sizeof.argtypes, lib.vtolgen_cf_sizeof.restype = [], ctypes.c_size_t
         lib.vtolgen_cf_init.argtypes = [obj, arr, ctypes.c_uint32, ctypes.c_uint32]
         lib.vtolgen_cf_init.restype = ctypes.c_int
+        lib.vtolgen_cf_init_unit.argtypes = [obj, arr, real, ctypes.c_uint32, ctypes.c_uint32]
+        lib.vtolgen_cf_init_unit.restype = ctypes.c_int
         lib.vtolgen_cf_update.argtypes = [obj, ctypes.POINTER(Setpoint), ctypes.POINTER(State),
                                           ctypes.c_uint32, ctypes.POINTER(real), arr]
         lib.vtolgen_cf_update.restype = ctypes.c_int
@@ -79,13 +82,19 @@ class CrazyflieCoreError(ValueError):
 class CrazyflieCore:
     """One vtolgen_cf object in a ctypes buffer."""
 
-    def __init__(self, cfg, precision="double", main_rate=1000, control_rate=500, dt_max=0.01):
+    def __init__(self, cfg, precision="double", main_rate=1000, control_rate=500, dt_max=0.01,
+                 length_unit=None):
+        """length_unit: the unit c of the length-unit extension (vtolgen_cf_init_unit); None:
+        the config's [gains] saturation_width (1, vtolgen_cf_init, when it has none)."""
         self.lib, self.real, self.dtype, self._Setpoint, self._State = core_library(precision)
         self.cfg, self.precision = cfg, precision
         self._obj = ctypes.create_string_buffer(self.lib.vtolgen_cf_sizeof())
         prm = np.ascontiguousarray(rt_params_vector(cfg, dt_max), dtype=self.dtype)
         assert prm.size == RT_PARAMS_SIZE
-        r = self.lib.vtolgen_cf_init(self._obj, prm, main_rate, control_rate)
+        c = units.flight_unit(cfg) if length_unit is None else float(length_unit)
+        self.length_unit = c
+        r = (self.lib.vtolgen_cf_init(self._obj, prm, main_rate, control_rate) if c == 1.0 else
+             self.lib.vtolgen_cf_init_unit(self._obj, prm, self.real(c), main_rate, control_rate))
         if r != 0:
             raise CrazyflieCoreError(f"{cfg.path}: vtolgen_cf_init: {RESULTS.get(r, r)} "
                                      f"(runtime status {self.last_status})")
