@@ -110,9 +110,13 @@ _ORDER = [("mass", "ERR_MASS", "pos"), ("gravity", "ERR_GRAVITY", "pos"),
 class ValidationError(ValueError):
     """A value the runtime refuses. str(): '<where>: <STATUS>: <what> (<requirement>)'."""
 
-    def __init__(self, status, what, where=None):
+    def __init__(self, status, what, where=None, requirement=None):
+        """requirement: the rule broken, when it is not the one the status's table names
+        (ERR_ESTIMATES is the C code of a non-finite estimate; eval also refuses one outside
+        its ball under it)."""
         self.status, self.what, self.where = status, what, where
-        req = STATUS[status][1] if status in STATUS else PY_STATUS.get(status)
+        self.requirement = requirement
+        req = requirement or (STATUS[status][1] if status in STATUS else PY_STATUS.get(status))
         text = f"{status}: {what}" + (f" (requirement: {req})" if req else "")
         super().__init__(f"{where}: {text}" if where else text)
 
@@ -220,7 +224,8 @@ def check_config(cfg, precision="double", dt_max=None, where=None):
         try:
             check_config(in_flight_unit(cfg), precision, dt_max, where)
         except ValidationError as e:
-            raise ValidationError(e.status, e.what + _unit_note(c), e.where) from None
+            raise ValidationError(e.status, e.what + _unit_note(c), e.where,
+                                  e.requirement) from None
         return cfg
     check_projection_n(cfg.n, f"{path}: projection.n" if path else "projection.n")
     vals = dict(cfg.values)
@@ -385,7 +390,8 @@ def check_step_inputs(x, est, ref, cfg, precision="double", where=None):
             xu = check_step_inputs(u.state_in(x), u.estimates_in(est), u.reference_in(ref),
                                    units.in_flight_unit(cfg), precision, where)
         except ValidationError as e:
-            raise ValidationError(e.status, e.what + _unit_note(c), e.where) from None
+            raise ValidationError(e.status, e.what + _unit_note(c), e.where,
+                                  e.requirement) from None
         x = x.copy()
         x[6:10] = xu[6:10]
         return x
@@ -403,7 +409,8 @@ def check_step_inputs(x, est, ref, cfg, precision="double", where=None):
         if not nrm <= bound:
             raise ValidationError("ERR_ESTIMATES", f"||{key}|| = {nrm:.6g} > delta + eps_alpha "
                                   f"= {bound:.6g}: outside its projection ball (Section IV; the "
-                                  f"runtime's adaptation never leaves it)", where)
+                                  f"runtime's adaptation never leaves it)", where,
+                                  requirement="each estimate inside its projection ball")
     return x
 
 
