@@ -61,9 +61,20 @@ def check_unit(c, where="length_unit"):
     return float(c)
 
 
+def _power(c, e):
+    """c^e for an integer exponent, formed as runtime/vtolgen_units.c forms it (c, c * c: one
+    rounding per product), so both convert to the same bits; pow() and numpy's power may round
+    c^2 differently from c * c, and numpy's differently from one machine to another."""
+    p = 1.0
+    for _ in range(abs(int(e))):
+        p *= c
+    return p if e >= 0 else 1.0 / p
+
+
 def _scale(x, c, e):
-    return np.asarray(x, dtype=float) / np.power(c, np.asarray(e, dtype=float)) \
-        if np.ndim(x) else float(x) / c ** e
+    if np.ndim(e):
+        return np.asarray(x, dtype=float) / np.array([_power(c, k) for k in e])
+    return np.asarray(x, dtype=float) / _power(c, e) if np.ndim(x) else float(x) / _power(c, e)
 
 
 def in_length_unit(cfg, c):
@@ -122,7 +133,7 @@ def si_projection_bounds(cfg):
     from .params import projection_bounds
     c = flight_unit(cfg)
     b = projection_bounds(in_flight_unit(cfg).values)
-    return tuple(x * c ** e for x, e in zip(b, ESTIMATE_EXPONENT))
+    return tuple(x * _power(c, e) for x, e in zip(b, ESTIMATE_EXPONENT))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -146,13 +157,13 @@ class LengthUnit:
         """theta1_hat, theta2_hat (m/s^2) times c, theta3_hat (N m) times c^2: 9 numbers."""
         est = np.array(est, dtype=float)
         est[0:6] *= self.c
-        est[6:9] *= self.c ** 2
+        est[6:9] *= _power(self.c, 2)
         return est
 
     def estimates_in(self, est):
         est = np.array(est, dtype=float)
         est[0:6] /= self.c
-        est[6:9] /= self.c ** 2
+        est[6:9] /= _power(self.c, 2)
         return est
 
     def outputs_out(self, y, layout):
@@ -161,5 +172,5 @@ class LengthUnit:
         y = np.array(y, dtype=float)
         for f in layout.fields:
             o = layout.offsets[f.name]
-            y[o:o + f.size] *= self.c ** OUTPUT_EXPONENT[f.name]
+            y[o:o + f.size] *= _power(self.c, OUTPUT_EXPONENT[f.name])
         return y

@@ -18,7 +18,10 @@ PRESETS = ("default", "crazyflie", "hummingbird")
 
 
 def load(name):
-    return config_mod.load(CONFIGS / f"{name}.toml")
+    """The preset as a config of the paper's widths, to put a length unit c on: a preset that
+    flies with a saturation width of its own (the Hummingbird's 0.3 m) is taken in that unit
+    (units.in_flight_unit; test_derive_saturation_width.py tests the key itself)."""
+    return units.in_flight_unit(config_mod.load(CONFIGS / f"{name}.toml"))
 
 
 def random_point(rng, cfg):
@@ -40,7 +43,7 @@ def z(u):
 def test_unit_one_is_the_paper_bit_for_bit(name):
     cfg = load(name)
     one = units.in_length_unit(cfg, 1.0)
-    assert np.array_equal(one.vector(), cfg.vector()) and one.length_unit == 1.0
+    assert np.array_equal(one.vector(), cfg.vector()) and one.length_unit == cfg.length_unit
     assert one.bounds == cfg.bounds and one.motors == cfg.motors and one.limits == cfg.limits
     rng = np.random.default_rng(1)
     a, b = Runtime(cfg), Runtime(one)
@@ -120,6 +123,10 @@ def test_the_budgets_charge_c_times_the_gains(c):
     # (59) holds in the unit c = 0.3 with gains that break it in SI (three times K_p)
     stiff = cfg.replace(k1=3 * v["k1"])
     assert G.delta_mud(stiff) < 0 < G.delta_mud(units.in_length_unit(stiff, 0.3))
+    # and so does the Hummingbird preset's own: its gains, tuned for its width 0.3 m, break
+    # (59) with the paper's widths
+    hb = config_mod.load(CONFIGS / "hummingbird.toml")
+    assert G.delta_mud(hb) < 0 < G.delta_mud(units.in_flight_unit(hb))
 
 
 def test_tune_in_length_unit_converts_both_ways():

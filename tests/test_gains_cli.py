@@ -189,13 +189,15 @@ def test_tune_refuses_no_seeds(capsys):
 
 def test_binding_limits_name_the_active_limits():
     """tuning.binding_limits: each free gain moved by 10 % up and down; the limits the moves
-    break are the active ones. Made active by construction on the Hummingbird preset: (59)
-    with a slack of 0.5 % of g (its relative margin 2.5 % against the tuner's 2 %), then the
-    thrust limit 0.5 % above the worst-case thrust m u_t_bar of (58). The moves that break each
-    are those whose increase of the bound, from its formula, exceeds the slack."""
+    break are the active ones. Made active by construction on the Hummingbird preset, in the
+    unit it is flown in (its saturation width, as the tuner sees it): (59) with a slack of
+    0.5 % of g above the tuner's margin (2 %), then the thrust limit 0.5 % above the worst-case
+    thrust m u_t_bar of (58). The moves that break each are those whose increase of the bound,
+    from its formula, exceeds the slack."""
     import dataclasses
     from vtolgen.commands.gains import binding_report
-    hb = config_mod.load(CONFIGS / "hummingbird.toml")
+    from vtolgen.derive.units import in_flight_unit
+    hb = in_flight_unit(config_mod.load(CONFIGS / "hummingbird.toml"))
     v = hb.values
     g = v["gravity"]
     lim = T.Limits.default_for(hb)

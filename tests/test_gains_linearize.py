@@ -161,10 +161,12 @@ def test_hover_plateau_is_the_weak_mode():
     """The few-nanometre position error a hover under a tilting disturbance levels off at (the
     Hummingbird preset in rotorpy and in the design model alike) is the weak mode's: its modal
     amplitude at 30 s, times its right eigenvector, gives the position error of the nonlinear
-    design model (RK4 from rest, estimates zero) to a fraction of a percent; the mode lives in
-    theta2_hat, theta3_hat with a yaw error and decays at ~3e-6 1/s, so the error stays. Under a
-    vertical force the hover is level, there is no weak mode, and the error reaches rounding."""
-    hb = config_mod.load(CONFIGS / "hummingbird.toml")
+    design model (RK4 from rest, estimates zero; in the unit the preset flies in, its saturation
+    width) to a fraction of a percent; the mode lives in theta2_hat, theta3_hat with a yaw error
+    and decays by less than 1 % over the 30 s (~1e-4 1/s), so the error stays. Under a vertical
+    force the hover is level, there is no weak mode, and the error reaches rounding."""
+    from vtolgen.derive.units import in_flight_unit
+    hb = in_flight_unit(config_mod.load(CONFIGS / "hummingbird.toml"))
     dt, T = 0.002, 30.0
     xq0 = np.zeros(L.N_QUAT)
     xq0[6] = 1.0
@@ -188,4 +190,4 @@ def test_hover_plateau_is_the_weak_mode():
         # its attitude part is a yaw error (body z of the chart), the rest of eps is rounding
         assert abs(dy[P["eps"]][2]) > 1e3 * np.linalg.norm(dy[P["eps"]][0:2])
         np.testing.assert_allclose(dy[P["eps"]][2], pred[P["eps"]][2], rtol=1e-2)
-        assert 0 < -m["eigenvalues"][k].real < 1e-5
+        assert 0 < -m["eigenvalues"][k].real * T < 1e-2
