@@ -146,8 +146,10 @@ PRESETS = {"crazyflie": S.LoopModel(500.0, 0.072, 0.0),
 def test_preset_is_robust_in_the_sampled_model(name):
     """configs/<vehicle>.toml: the tuner's constraints hold for the committed (rounded)
     gains: stable at the preset's rate with its motors, every channel keeps >= 6 dB of gain
-    and >= 30 deg (2 % tolerance for the rounding to 4 digits) of phase margin."""
-    cfg = config_mod.load(CONFIGS / f"{name}.toml")
+    and >= 30 deg (2 % tolerance for the rounding to 4 digits) of phase margin; a preset with
+    a saturation width analysed in its unit, as `vtolgen gains` does."""
+    from vtolgen.derive.units import in_flight_unit
+    cfg = in_flight_unit(config_mod.load(CONFIGS / f"{name}.toml"))
     model = S.LoopModel.from_config(cfg)
     assert model == PRESETS[name.replace("-theorem", "")]
     r = S.analyze(cfg, model)

@@ -139,16 +139,17 @@ def preset_accuracy(cfg, settings):
     output over the accuracy states of that preset (the same measure as accuracy()). A preset
     whose projection order differs from the measured generation's (a `vtolgen bench
     --generated DIR` for another n) is measured with that n, and labelled so: the gains and
-    vehicle are runtime inputs, n is the generation's."""
+    vehicle are runtime inputs, n is the generation's. A preset with a saturation width (the
+    length-unit extension) is measured as it flies: in its unit (units.in_flight_unit)."""
     import dataclasses
 
-    from vtolgen.derive import config as config_mod
+    from vtolgen.derive import config as config_mod, units
     from vtolgen.paths import CONFIGS
     out = {}
     for path in sorted(CONFIGS.glob("*.toml")):
         key = path.stem
         try:
-            pc = config_mod.load(path)
+            pc = units.in_flight_unit(config_mod.load(path))
         except config_mod.ConfigError as e:
             out[key] = {"error": str(e)}
             continue

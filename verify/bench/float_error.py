@@ -341,10 +341,11 @@ def generation_build():
 
 def presets_sources(settings, target):
     """preset_sources for every preset of configs/ (as preset_accuracy measures them: the
-    generation's n), with the replay of the measured generation's controller."""
+    generation's n, a saturation width's unit), with the replay of the measured generation's
+    controller."""
     import dataclasses
 
-    from vtolgen.derive import config as config_mod
+    from vtolgen.derive import config as config_mod, units
     from vtolgen.derive.generate import build_functions
     from vtolgen.paths import CONFIGS
     from vtolgen.verify.bindings.random_cases import random_cases
@@ -353,7 +354,7 @@ def presets_sources(settings, target):
     out = {}
     for path in sorted(CONFIGS.glob("*.toml")):
         try:
-            pc = config_mod.load(path)
+            pc = units.in_flight_unit(config_mod.load(path))
         except config_mod.ConfigError:
             continue
         key = path.stem
