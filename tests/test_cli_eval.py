@@ -1,35 +1,16 @@
 """`vtolgen eval`: the JSON-lines interface of docs/design.md, both backends, and bad input."""
-import io
 import json
 import math
 import re
 import subprocess
 import sys
-import types
 
 import numpy as np
 import pytest
 
 from vtolgen.paths import DEFAULT_CONFIG, ROOT
 from vtolgen.commands import eval as eval_cmd
-
-
-def case_json(x, est, ref):
-    return json.dumps({"p": list(x[0:3]), "v": list(x[3:6]), "q": list(x[6:10]),
-                       "omega": list(x[10:13]), "theta1": list(est[0:3]), "theta2": list(est[3:6]),
-                       "theta3": list(est[6:9]), "ref": [list(ref[3 * k:3 * k + 3]) for k in range(5)]})
-
-
-def run_eval(lines, backend="c", precision="double", config=str(DEFAULT_CONFIG)):
-    args = types.SimpleNamespace(config=config, backend=backend, precision=precision)
-    out, err = io.StringIO(), io.StringIO()
-    old = sys.stderr
-    sys.stderr = err
-    try:
-        rc = eval_cmd.run(args, io.StringIO("\n".join(lines) + "\n"), out)
-    finally:
-        sys.stderr = old
-    return rc, [json.loads(l) for l in out.getvalue().splitlines()], err.getvalue()
+from helpers.eval_cli import case_json, run_eval
 
 
 def flat(res):

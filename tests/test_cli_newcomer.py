@@ -1,13 +1,11 @@
 """What a new user tried, case by case: each gives a clear named error or a correct output.
 (The table of every bad config value x every command is tests/test_cli_validation.py.)"""
-import io
 import json
 import os
 import pty
 import re
 import subprocess
 import sys
-import types
 import warnings
 
 import numpy as np
@@ -17,6 +15,7 @@ from vtolgen.paths import DEFAULT_CONFIG, ROOT
 from vtolgen.cli import main
 from vtolgen.derive import config as config_mod
 from vtolgen.commands import eval as eval_cmd
+from helpers.eval_cli import run_eval
 from vtolgen.verify.gains import conditions as G
 from vtolgen.commands import gains as gains_cmd
 
@@ -37,18 +36,6 @@ def hover_case(**over):
             "ref": [[0.0, 0.0, -1.0], [0.0] * 3, [0.0] * 3, [0.0] * 3, [0.0] * 3]}
     case.update(over)
     return json.dumps(case)
-
-
-def run_eval(lines, backend="c", precision="double", config=DEFAULT_CONFIG, generated=None):
-    args = types.SimpleNamespace(config=str(config), backend=backend, precision=precision,
-                                 generated=generated)
-    out, err = io.StringIO(), io.StringIO()
-    old, sys.stderr = sys.stderr, err
-    try:
-        rc = eval_cmd.run(args, io.StringIO("\n".join(lines) + "\n"), out)
-    finally:
-        sys.stderr = old
-    return rc, [json.loads(l) for l in out.getvalue().splitlines()], err.getvalue()
 
 
 # --- eval ---------------------------------------------------------------------------------

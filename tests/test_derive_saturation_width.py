@@ -4,18 +4,15 @@ metres (derive/units.py in_flight_unit): the config loader checks the key, the r
 both eval backends, `vtolgen eval`, the export header, the simulator's V2 (66) and Theorem 1
 conditions all see the same controller, and a width of 1 changes nothing."""
 import dataclasses
-import io
 import json
 import math
 import re
-import sys
-import types
 
 import numpy as np
 import pytest
 
 from vtolgen.paths import CONFIGS, DEFAULT_CONFIG
-from vtolgen.commands import eval as eval_cmd
+from helpers.eval_cli import case_json, run_eval
 from vtolgen.derive import chain, config as config_mod, units
 from vtolgen.verify.bindings.backends import make_backend, UnitBackend
 from vtolgen.verify.bindings.random_cases import random_cases
@@ -110,32 +107,14 @@ def test_both_backends_fly_the_width_as_the_runtime_does(name):
     assert moved > 10     # the width changes the controller away from the small-error set
 
 
-def run_eval(lines, config, backend="c"):
-    args = types.SimpleNamespace(config=str(config), backend=backend, precision="double")
-    out, err = io.StringIO(), io.StringIO()
-    old = sys.stderr
-    sys.stderr = err
-    try:
-        rc = eval_cmd.run(args, io.StringIO("\n".join(lines) + "\n"), out)
-    finally:
-        sys.stderr = old
-    return rc, [json.loads(l) for l in out.getvalue().splitlines()], err.getvalue()
-
-
-def case_json(x, est, ref):
-    return json.dumps({"p": list(x[0:3]), "v": list(x[3:6]), "q": list(x[6:10]),
-                       "omega": list(x[10:13]), "theta1": list(est[0:3]), "theta2": list(est[3:6]),
-                       "theta3": list(est[6:9]), "ref": [list(ref[3 * k:3 * k + 3]) for k in range(5)]})
-
-
 def test_eval_flies_a_width_config_and_refuses_bad_lines(tmp_path):
     c = 0.4
     path = with_width(tmp_path, DEFAULT_CONFIG.read_text(), f"saturation_width = {c}")
     cfg = config_mod.load(path)
     cases = si_cases(cfg, 5, seed=11)
     lines = [case_json(*k) for k in cases]
-    rc_c, out_c, err = run_eval(lines, path, "c")
-    rc_a, out_a, _ = run_eval(lines, path, "casadi")
+    rc_c, out_c, err = run_eval(lines, "c", config=path)
+    rc_a, out_a, _ = run_eval(lines, "casadi", config=path)
     assert rc_c == rc_a == 0, err
     b = make_backend(cfg, "c")
     for (x, est, ref), rc_, ra in zip(cases, out_c, out_a):
@@ -145,12 +124,12 @@ def test_eval_flies_a_width_config_and_refuses_bad_lines(tmp_path):
         assert ra["u_t"] == pytest.approx(rc_["u_t"], rel=1e-12)
     bad = json.loads(lines[0])
     bad["q"] = [1.0, 0.1, 0.0, 0.0]
-    rc, out, err = run_eval([lines[0], json.dumps(bad)], path)
+    rc, out, err = run_eval([lines[0], json.dumps(bad)], config=path)
     assert rc == 2 and len(out) == 1 and "line 2: ERR_QUAT_NORM" in err, err
     # an estimate outside the ball of the unit is refused, with the unit named
     bad = json.loads(lines[0])
     bad["theta3"] = [0.0, 0.0, 1e3]
-    rc, out, err = run_eval([json.dumps(bad)], path)
+    rc, out, err = run_eval([json.dumps(bad)], config=path)
     assert rc == 2 and "saturation_width = 0.4" in err, err
     assert "requirement: each estimate inside its projection ball" in err
 
