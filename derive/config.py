@@ -267,12 +267,13 @@ def _optional_table(data, section, path):
 def _saturation_width(data, path):
     """[gains] saturation_width (the length-unit extension, derive/units.py): a finite number
     of metres > 0; absent: 1, the paper's widths."""
+    from .units import check_unit
     got = _optional_table(data, "gains", path) or {}
     w = got.get("saturation_width", 1.0)
-    if not w > 0:
-        raise ConfigError(f"{path}: gains.saturation_width: expected a number of metres > 0 "
-                          f"(the width of z (29) and phi (30); 1: the paper's), got {w!r}")
-    return float(w)
+    try:
+        return check_unit(w, f"{path}: gains.saturation_width")
+    except ValueError as e:
+        raise ConfigError(f"{e} (the width of z (29) and phi (30); 1: the paper's)") from None
 
 
 def _optional(data, path):

@@ -54,10 +54,20 @@ OUTPUT_EXPONENT = {"u_t": 1, "thrust": 1, "torque": 2, "theta1_dot": 1, "theta2_
                    "mu_d": 1, "q_tilde": 0, "c1": 1}
 
 
+# c and c^2 both scale numbers (lengths, torques): c^2 must be a normal number of the float
+# build (FLT_MIN .. FLT_MAX), so that either build takes the unit (runtime/vtolgen_units.c
+# vtolgen_units_check applies the same rule in its own precision): about 1.1e-19 to 1.8e19 m
+UNIT_SQUARE_RANGE = (float(np.finfo(np.float32).tiny), float(np.finfo(np.float32).max))
+
+
 def check_unit(c, where="length_unit"):
-    """c: a finite number > 0 (m), or ValueError naming `where`."""
-    if isinstance(c, bool) or not isinstance(c, (int, float)) or not (math.isfinite(c) and c > 0):
-        raise ValueError(f"{where}: expected a finite number of metres > 0, got {c!r}")
+    """c: a finite number > 0 (m) whose square is a normal float (UNIT_SQUARE_RANGE), or
+    ValueError naming `where`."""
+    lo, hi = UNIT_SQUARE_RANGE
+    if (isinstance(c, bool) or not isinstance(c, (int, float))
+            or not (math.isfinite(c) and c > 0 and lo <= float(c) * float(c) <= hi)):
+        raise ValueError(f"{where}: expected a finite number of metres > 0 whose square is a "
+                         f"normal float (about 1.1e-19 to 1.8e19 m), got {c!r}")
     return float(c)
 
 
@@ -118,10 +128,19 @@ def in_flight_unit(cfg):
     return out
 
 
-def with_saturation_width(cfg_unit, c):
-    """The inverse of in_flight_unit: a config of the unit c (width 1 there) back in the
-    config's unit, carrying saturation_width c (the gains stay those tuned for the unit c)."""
-    out = in_length_unit(cfg_unit, 1.0 / check_unit(c))
+# the CONFIG fields a gain search sets (verify/gains/tuning.py config_with)
+GAIN_FIELDS = ("k1", "kv", "k_theta", "Gamma_v", "K_q", "K_w", "gamma_q",
+               "gamma_theta1", "gamma_theta2", "gamma_theta3")
+
+
+def with_saturation_width(cfg, cfg_unit, c):
+    """What in_flight_unit undoes for a search: cfg (in its own unit) with the gains of
+    cfg_unit, a config in the unit c tuned there, converted back (times c^e), and carrying
+    saturation_width c. Every other field is cfg's, untouched: taking them to the unit and
+    back would round them (0.1 -> 0.09999999999999999)."""
+    c = check_unit(c, "saturation_width")
+    out = cfg.replace(**{k: np.asarray(cfg_unit.values[k], dtype=float) * _power(c, CONFIG_EXPONENT[k])
+                         for k in GAIN_FIELDS})
     out.saturation_width = c
     return out
 

@@ -349,7 +349,7 @@ typedef enum {
   /* vtolgen_rt_set_hemisphere (extension, section 9) */
   VTOLGEN_RT_ERR_DELTA_H = 60,          /* extension: the hemisphere hysteresis delta_h in (0, 1] (1: the paper's law) */
   /* vtolgen_units.h (the length-unit extension) */
-  VTOLGEN_RT_ERR_LENGTH_UNIT = 70       /* extension: a length unit c that is not finite and > 0 */
+  VTOLGEN_RT_ERR_LENGTH_UNIT = 70       /* extension: a length unit c that is not finite and > 0, or whose square is not a normal number */
 } vtolgen_rt_status;
 
 /* Everything a user sets. cfg is the generated layout (vehicle, gains, projection

@@ -4,9 +4,18 @@
  * compares the two). C99, no dynamic memory, no static or global mutable state. */
 #include "vtolgen_units.h"
 
+#ifdef VTOLGEN_FLOAT
+#define UNIT_SQUARE_MIN FLT_MIN
+#else
+#define UNIT_SQUARE_MIN DBL_MIN
+#endif
+
 vtolgen_rt_status vtolgen_units_check(vtolgen_real c)
 {
-  return (isfinite(c) && c > VTOLGEN_R(0.0)) ? VTOLGEN_RT_OK : VTOLGEN_RT_ERR_LENGTH_UNIT;
+  vtolgen_real c2;
+  if (!(isfinite(c) && c > VTOLGEN_R(0.0))) return VTOLGEN_RT_ERR_LENGTH_UNIT;
+  c2 = c * c; /* c and c^2 both scale: c^2 must be a normal number too */
+  return (isfinite(c2) && c2 >= UNIT_SQUARE_MIN) ? VTOLGEN_RT_OK : VTOLGEN_RT_ERR_LENGTH_UNIT;
 }
 
 static void div3(vtolgen_real v[3], vtolgen_real d)

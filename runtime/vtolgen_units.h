@@ -38,7 +38,9 @@
 extern "C" {
 #endif
 
-/* c usable as a length unit: finite and > 0 (else VTOLGEN_RT_ERR_LENGTH_UNIT). */
+/* c usable as a length unit: finite and > 0, and c * c a normal finite number of the build's
+ * precision (else VTOLGEN_RT_ERR_LENGTH_UNIT). derive/units.py asks the same of a config in
+ * float precision, so that both builds take it: about 1.1e-19 to 1.8e19 m. */
 vtolgen_rt_status vtolgen_units_check(vtolgen_real c);
 
 /* The parameters in the unit c: out = si with every field divided by c^(length exponent).

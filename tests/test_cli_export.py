@@ -165,3 +165,58 @@ def test_function_form_writes_the_macro_numbers(tmp_path, limits):
     res = run_export("--config", str(cfg_path), "--out", str(tmp_path / "y.h"), "--plant")
     assert res.returncode == 2 and "--plant needs --function" in res.stderr
     assert not (tmp_path / "y.h").exists()
+
+
+UNIT_PROGRAM = r"""
+#include <stdio.h>
+#include "exported.h"
+#include "vtolgen_units.h"
+
+int main(void)
+{
+  vtolgen_rt rt;
+  const vtolgen_rt_params p = VTOLGEN_EXPORT_RT_PARAMS;
+  vtolgen_rt_params pc;
+  unsigned i;
+  printf("%s\n", vtolgen_rt_status_name(vtolgen_rt_init(&rt, &p)));
+  printf("%s\n", vtolgen_rt_status_name(vtolgen_units_params(&p, VTOLGEN_EXPORT_LENGTH_UNIT, &pc)));
+  printf("%s\n", vtolgen_rt_status_name(vtolgen_rt_init(&rt, &pc)));
+  for (i = 0; i < VTOLGEN_RT_PARAMS_SIZE; ++i)
+    printf("%a\n", (double)((const vtolgen_real *)&rt.prm)[i]);
+  return 0;
+}
+"""
+
+
+@pytest.mark.parametrize("precision", ["double", "float"])
+def test_a_width_config_inits_in_its_unit(tmp_path, precision):
+    """configs/hummingbird.toml has [gains] saturation_width = 0.3: its header holds the SI
+    parameters and VTOLGEN_EXPORT_LENGTH_UNIT; init on those numbers as they are refuses them
+    as the validation of the same config with the paper's widths does (its gains need the
+    width), and init after vtolgen_units_params takes them: the parameters of the config in
+    its unit (derive/units.py), to rounding (a float build rounds the SI literals first)."""
+    import dataclasses
+    from vtolgen import validation
+    from vtolgen.derive.units import in_flight_unit
+    from vtolgen.paths import CONFIGS
+    path = CONFIGS / "hummingbird.toml"
+    cfg = config_mod.load(path)
+    assert cfg.saturation_width == 0.3
+    with pytest.raises(validation.ValidationError) as paper:
+        validation.check_config(dataclasses.replace(cfg, saturation_width=1.0), precision)
+    hdr = tmp_path / "exported.h"
+    res = run_export("--config", str(path), "--out", str(hdr), "--dt-max", "0.01")
+    assert res.returncode == 0, res.stderr
+    src = tmp_path / "main.c"
+    src.write_text(UNIT_PROGRAM)
+    exe = tmp_path / f"unit-{precision}"
+    flags = STRICT + (["-DVTOLGEN_FLOAT"] if precision == "float" else [])
+    sources = sorted(str(p) for p in RUNTIME.glob("*.c")) + sorted(str(p) for p in GENERATED.glob("*.c"))
+    subprocess.run(["gcc", *flags, "-O1", f"-I{tmp_path}", f"-I{GENERATED}", f"-I{RUNTIME}",
+                    str(src), *sources, "-lm", "-o", str(exe)], check=True)
+    out = subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout.splitlines()
+    assert out[0] == paper.value.status and out[0] != "OK"
+    assert out[1] == out[2] == "OK"
+    got = np.array([float.fromhex(x) for x in out[3:]])
+    want = rt_params_vector(in_flight_unit(cfg), 0.01)
+    assert np.allclose(got, want, rtol=1e-6 if precision == "float" else 1e-14, atol=0)

@@ -151,7 +151,7 @@ def test_tune_in_length_unit_converts_both_ways():
 
 
 def test_bad_units_are_refused_named():
-    for bad in (0, -1.0, math.nan, math.inf, True, "0.3", None):
+    for bad in (0, -1.0, math.nan, math.inf, True, "0.3", None, 1e-200, 1e20):
         with pytest.raises(ValueError, match="length_unit: expected a finite number of metres > 0"):
             units.check_unit(bad)
     with pytest.raises(ValueError, match="length_unit"):
@@ -222,7 +222,7 @@ def test_the_c_refuses_a_bad_unit_and_changes_nothing():
     rt = Runtime(cfg, length_unit=0.3)
     lib = rt.lib
     out = np.zeros_like(rt.params)
-    for bad in (0.0, -1.0, math.nan, math.inf):
+    for bad in (0.0, -1.0, math.nan, math.inf, 1e-170, 1e170):   # c^2 not normal in double
         assert rt.status_name(lib.vtolgen_units_params(rt.params, bad, out)) == "ERR_LENGTH_UNIT"
         assert not out.any()
     rng = np.random.default_rng(4)

@@ -50,7 +50,7 @@ def test_the_key_is_read_and_checked(tmp_path):
     assert "saturation_width" not in text
     assert config_mod.load(DEFAULT_CONFIG).saturation_width == 1.0
     assert config_mod.load(with_width(tmp_path, text, "saturation_width = 0.3")).saturation_width == 0.3
-    for bad in ("0", "-1.0", "\"0.3\"", "nan", "inf", "true", "[0.3]"):
+    for bad in ("0", "-1.0", "\"0.3\"", "nan", "inf", "true", "[0.3]", "1e-200", "1e20"):
         with pytest.raises(config_mod.ConfigError, match="gains.saturation_width"):
             config_mod.load(with_width(tmp_path, text, f"saturation_width = {bad}"))
 
@@ -60,9 +60,18 @@ def test_in_flight_unit_and_back():
     u = units.in_flight_unit(cfg)
     assert u.saturation_width == 1.0 and u.length_unit == 0.3
     assert np.array_equal(u.vector(), units.in_length_unit(cfg, 0.3).vector())
-    back = units.with_saturation_width(u, 0.3)
-    assert back.saturation_width == 0.3
+    back = units.with_saturation_width(cfg, u, 0.3)
+    assert back.saturation_width == 0.3 and back.length_unit == cfg.length_unit
     assert np.allclose(back.vector(), cfg.vector(), rtol=1e-15, atol=0)
+    # the gains tuned in the unit come back times c^e; every other field is cfg's, bit for bit
+    tuned = u.replace(K_w=2 * u.values["K_w"], kv=3 * u.values["kv"])
+    back = units.with_saturation_width(cfg, tuned, 0.3)
+    assert np.allclose(back.values["K_w"], 2 * cfg.values["K_w"], rtol=1e-15, atol=0)
+    assert back.values["kv"] == 3 * cfg.values["kv"]
+    for k, v in cfg.values.items():
+        if k not in units.GAIN_FIELDS:
+            assert np.array_equal(back.values[k], v), k
+    assert back.bounds == cfg.bounds and back.plant == cfg.plant and back.motors == cfg.motors
     one = config_mod.load(CONFIGS / "crazyflie.toml")
     assert units.in_flight_unit(one) is one     # no width: the config as it is
 
@@ -193,3 +202,81 @@ def test_gains_cli_analyses_and_writes_in_the_unit(tmp_path, capsys):
     # a width where (59) leaves no room for the thrust is a config error, not a table
     assert main(["gains", "--config", str(cf), "--saturation-width", "2.5"]) == 2
     assert "ERR_MU_D3_BAR" in capsys.readouterr().err
+
+
+def test_gains_takes_the_width_option_before_checking(tmp_path, capsys):
+    """The Hummingbird preset without its width line: its gains break (59) with the paper's
+    widths (refused, exit 2, ERR_MU_D3_BAR) and pass with `--saturation-width 0.3`, which is
+    applied before the config is checked; --max-thrust is refused with the number as given."""
+    from vtolgen.cli import main
+    text = (CONFIGS / "hummingbird.toml").read_text()
+    assert "\nsaturation_width = 0.3" in text
+    p = tmp_path / "hb.toml"
+    p.write_text(re.sub(r"\nsaturation_width = 0\.3[^\n]*", "", text))
+    assert config_mod.load(p).saturation_width == 1.0
+    assert main(["gains", "--config", str(p)]) == 2
+    assert "ERR_MU_D3_BAR" in capsys.readouterr().err
+    assert main(["gains", "--config", str(p), "--saturation-width", "0.3"]) == 0
+    assert "saturation_width = 0.3 m" in capsys.readouterr().out
+    assert main(["gains", "--config", str(p), "--saturation-width", "0.3", "--max-thrust", "-2"]) == 2
+    assert "--max-thrust: expected a positive number of N, got -2" in capsys.readouterr().err
+    # re-tuning for the paper's widths from a similar start: the config's own gains (tuned for
+    # 0.3) are not checked, the start's are; the search itself is stopped by a bad --seeds,
+    # which is checked after the config (a full search takes minutes)
+    assert main(["gains", "--config", str(p), "--tune", "practical", "--seeds", "0"]) == 2
+    assert "ERR_MU_D3_BAR" in capsys.readouterr().err
+    assert main(["gains", "--config", str(p), "--tune", "practical", "--start", "similar",
+                 "--seeds", "0"]) == 2
+    err = capsys.readouterr().err
+    assert "--seeds" in err and "ERR_" not in err
+
+
+def test_similar_start_in_the_unit_is_the_si_start_converted():
+    """--start similar for a config tuned in the unit c: the default's gains scaled to the
+    vehicle in that unit are the SI start with the torque gains (K_w, gamma_q, gamma_theta3:
+    length exponent 2) divided by c^2 and the others unchanged."""
+    from vtolgen.commands.gains import similar_start
+    hb = config_mod.load(CONFIGS / "hummingbird.toml")
+    plain = dataclasses.replace(hb, saturation_width=1.0)
+    c = units.flight_unit(hb)
+    si, unit = similar_start(plain, "practical"), similar_start(units.in_flight_unit(hb), "practical", c)
+    assert si.keys() == unit.keys()
+    for k, v in si.items():
+        e = 2 if k in ("kw_xy", "kw_z", "gamma_q", "gamma_theta3") else 0
+        assert unit[k] == pytest.approx(v / c ** e, rel=1e-12), k
+
+
+def test_write_keeps_the_untuned_fields_bit_for_bit():
+    """tune_in_length_unit's config (what --write writes): every field a search does not set
+    is the SI config's own, bit for bit (no round trip through the unit)."""
+    from vtolgen.verify.gains import tuning as T
+    cfg = config_mod.load(CONFIGS / "hummingbird.toml")
+    cu = units.in_flight_unit(cfg)
+    back = units.with_saturation_width(cfg, T.config_with(cu, T.gains_of(cu)), 0.3)
+    for k, v in cfg.values.items():
+        if k in units.GAIN_FIELDS:
+            assert np.allclose(back.values[k], v, rtol=1e-12, atol=0), k
+        else:
+            assert np.array_equal(back.values[k], v), k
+    from vtolgen.commands.gains import toml_of
+    assert re.search(r"^delta_b = 0\.1\b", toml_of(back), re.M)   # not 0.09999999999999999
+
+
+def test_theorem_gains_fly_at_their_own_width():
+    """sim --gains theorem on a config with a width: the vehicle's theorem set is flown with
+    the width it was tuned for (configs/hummingbird-theorem.toml: the paper's), not the
+    config's."""
+    hb = config_mod.load(CONFIGS / "hummingbird.toml")
+    th = config_mod.load(CONFIGS / "hummingbird-theorem.toml")
+    assert hb.saturation_width == 0.3 and th.saturation_width == 1.0
+    got = S.config_for(hb, "theorem")
+    assert got.saturation_width == th.saturation_width
+    for k in ("k1", "K_w", "gamma_theta3"):
+        assert np.array_equal(got.values[k], th.values[k])
+
+
+def test_soak_refuses_a_width_config_by_name(capsys):
+    from vtolgen.cli import main
+    assert main(["soak", "short", "--config", str(CONFIGS / "hummingbird.toml")]) == 2
+    err = capsys.readouterr().err
+    assert "gains.saturation_width = 0.3" in err and "soak driver" in err

@@ -137,7 +137,12 @@ def test_length_unit_core_is_the_core_in_that_unit(cfg):
         assert ta == pytest.approx(c * tb, rel=1e-12)
         assert np.allclose(ua, c ** 2 * ub, rtol=1e-11, atol=1e-18)
     assert not np.allclose(ua, up, rtol=1e-3)          # the width changes the command
-    assert np.allclose(a.estimates[0:6], b.estimates[0:6], rtol=1e-11, atol=1e-18)
+    # the estimates in SI: those of the core in the unit times c (theta1, theta2), c^2 (theta3)
+    lu = units.LengthUnit(c)
+    assert np.allclose(a.estimates, lu.estimates_out(b.estimates), rtol=1e-11, atol=1e-18)
+    assert not np.allclose(a.estimates[0:6], b.estimates[0:6], rtol=1e-3, atol=0)
+    with pytest.raises(ValueError, match="saturation_width = 0.5 sets the length unit already"):
+        CrazyflieCore(wide, "double", length_unit=0.5)
     for bad in (0.0, -1.0, math.inf, math.nan):
         with pytest.raises(CrazyflieCoreError, match="ERR_PARAMS.*ERR_LENGTH_UNIT"):
             CrazyflieCore(cfg, "double", length_unit=bad)

@@ -75,7 +75,8 @@ STATUS = {
     "ERR_ESTIMATES": (50, "a non-finite estimate"),
     "ERR_DELTA_H": (60, "extension: the hemisphere hysteresis delta_h in (0, 1] "
                         "(1: the paper's law)"),
-    "ERR_LENGTH_UNIT": (70, "extension: a length unit c that is not finite and > 0"),
+    "ERR_LENGTH_UNIT": (70, "extension: a length unit c that is not finite and > 0, or whose "
+                            "square is not a normal number"),
 }
 # Python-only (the C never sees them; no numeric value)
 PY_STATUS = {

@@ -736,6 +736,19 @@ static void test_units(tio_counts *c)
             && vtolgen_units_params(&prm, -ONE, &p1) == VTOLGEN_RT_ERR_LENGTH_UNIT
             && vtolgen_units_params(NULL, ONE, &p1) == VTOLGEN_RT_ERR_NULL,
             "units", "and nothing changed");
+  {
+    /* c and c^2 both scale: a c whose square underflows or overflows the precision */
+#ifdef VTOLGEN_FLOAT
+    const vtolgen_real tiny = VTOLGEN_R(1e-20), huge = VTOLGEN_R(1e20);
+#else
+    const vtolgen_real tiny = 1e-170, huge = 1e170;
+#endif
+    tio_check(c, vtolgen_units_check(tiny) == VTOLGEN_RT_ERR_LENGTH_UNIT
+              && vtolgen_units_check(huge) == VTOLGEN_RT_ERR_LENGTH_UNIT
+              && vtolgen_units_params(&prm, tiny, &p1) == VTOLGEN_RT_ERR_LENGTH_UNIT
+              && vtolgen_units_check(VTOLGEN_R(1e-3)) == VTOLGEN_RT_OK,
+              "units", "a unit whose square is not a normal number refused");
+  }
 }
 
 /* --- actuator limits (extension beyond the paper; header section 8) ------------------------- */

@@ -84,13 +84,17 @@ class CrazyflieCore:
 
     def __init__(self, cfg, precision="double", main_rate=1000, control_rate=500, dt_max=0.01,
                  length_unit=None):
-        """length_unit: the unit c of the length-unit extension (vtolgen_cf_init_unit); None:
-        the config's [gains] saturation_width (1, vtolgen_cf_init, when it has none)."""
+        """length_unit: the unit c of the length-unit extension (vtolgen_cf_init_unit) for a
+        config without a width; None: the config's [gains] saturation_width (1, vtolgen_cf_init,
+        when it has none). Both: ValueError (as verify/bindings/runtime.py Runtime)."""
         self.lib, self.real, self.dtype, self._Setpoint, self._State = core_library(precision)
         self.cfg, self.precision = cfg, precision
         self._obj = ctypes.create_string_buffer(self.lib.vtolgen_cf_sizeof())
         prm = np.ascontiguousarray(rt_params_vector(cfg, dt_max), dtype=self.dtype)
         assert prm.size == RT_PARAMS_SIZE
+        if length_unit is not None and units.flight_unit(cfg) != 1.0:
+            raise ValueError(f"{cfg.path}: gains.saturation_width = {units.flight_unit(cfg):g} "
+                             f"sets the length unit already; do not pass length_unit as well")
         c = units.flight_unit(cfg) if length_unit is None else float(length_unit)
         self.length_unit = c
         r = (self.lib.vtolgen_cf_init(self._obj, prm, main_rate, control_rate) if c == 1.0 else
@@ -110,10 +114,13 @@ class CrazyflieCore:
 
     @property
     def estimates(self):
-        """theta1_hat, theta2_hat, theta3_hat (NED / N m), float64 copy. The vtolgen_cf object
-        starts with its vtolgen_rt (controller_vtolgen.h), which the runtime's functions take."""
+        """theta1_hat, theta2_hat, theta3_hat (NED; m/s^2, m/s^2, N m: SI, also in a length
+        unit, whose runtime holds them divided by c, c, c^2), float64 copy. The vtolgen_cf
+        object starts with its vtolgen_rt (controller_vtolgen.h), which the runtime's
+        functions take."""
         self.lib.vtolgen_rt_get_estimates(self._obj, self._est)
-        return self._est.astype(np.float64)
+        est = self._est.astype(np.float64)
+        return est if self.length_unit == 1.0 else units.LengthUnit(self.length_unit).estimates_out(est)
 
     def update(self, setpoint, state, tick):
         sp, st = self._sp, self._st

@@ -80,17 +80,19 @@ GAIN_SETS = {"config": {}, "theorem": THEOREM_GAINS}
 
 
 def theorem_gains_for(cfg):
-    """The theorem gain set of cfg's vehicle (module docstring); ValueError when there is none."""
+    """The theorem gain set of cfg's vehicle (module docstring) and the saturation width it
+    was tuned for (the length-unit extension; 1, the paper's, for the shipped sets); ValueError
+    when there is none."""
     from pathlib import Path
 
     from vtolgen.paths import CONFIGS
     from vtolgen.derive.config import SCHEMA, load
     own = Path(cfg.path).with_name(Path(cfg.path).stem + "-theorem.toml")
     if Path(cfg.path).stem.endswith("-theorem"):
-        return {k: cfg.values[k] for k in SCHEMA["gains"]}
+        return {k: cfg.values[k] for k in SCHEMA["gains"]}, cfg.saturation_width
     if own.exists():
-        values = load(own).values
-        return {k: values[k] for k in SCHEMA["gains"]}
+        t = load(own)
+        return {k: t.values[k] for k in SCHEMA["gains"]}, t.saturation_width
     thm = load(CONFIGS / "theorem.toml")
     same = all(np.array_equal(np.asarray(cfg.values[k]), np.asarray(thm.values[k]))
                for k in ("mass", "inertia"))
@@ -98,16 +100,19 @@ def theorem_gains_for(cfg):
         raise ValueError(f"no theorem gain set for the vehicle of {cfg.path} (theorem gains are "
                          f"per vehicle): write one with `vtolgen gains --config {cfg.path} --tune "
                          f"theorem --start similar --write {own}`")
-    return THEOREM_GAINS
+    return THEOREM_GAINS, thm.saturation_width
 
 
 def config_for(cfg, gain_set="config"):
     """The config with a named gain set applied ("theorem": the vehicle's own, see the module
-    docstring)."""
+    docstring, flown with the saturation width it was tuned for, not cfg's)."""
     if gain_set not in GAIN_SETS:
         raise ValueError(f"unknown gain set {gain_set!r} (one of {', '.join(GAIN_SETS)})")
     if gain_set == "theorem":
-        return cfg.replace(**theorem_gains_for(cfg))
+        gains, width = theorem_gains_for(cfg)
+        out = cfg.replace(**gains)
+        out.saturation_width = width
+        return out
     return cfg.replace(**GAIN_SETS[gain_set]) if GAIN_SETS[gain_set] else cfg
 
 

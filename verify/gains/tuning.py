@@ -576,7 +576,6 @@ def tune_in_length_unit(cfg, c, limits, **kw):
     cu = units.in_length_unit(cfg, c)
     cu.saturation_width = 1.0
     best, _, _ = tune(cu, limits=limits.in_length_unit(c), **kw)
-    tuned = units.with_saturation_width(config_with(cu, best.gains), c)
-    tuned.length_unit = cfg.length_unit
+    tuned = units.with_saturation_width(cfg, config_with(cu, best.gains), c)
     return (tuned, best, 1.0 / best.sigma, best.peak_thrust * c,
             np.asarray(best.peak_torque) * c ** 2)

@@ -104,6 +104,21 @@ def build_driver(precision="float", opt="-O2", cc="gcc", tag=None):
 
 # --- the scenario ---------------------------------------------------------------------------
 
+def load_soak_config(cfg_path):
+    """The config of a soak or determinism run. The driver flies vtolgen_rt_step with the SI
+    parameters; a config with a [gains] saturation_width (the length-unit extension, flown
+    through vtolgen_units.h) is refused (SoakError) rather than flown with the paper's widths,
+    which its gains were not tuned for."""
+    from vtolgen.derive.units import flight_unit
+    cfg = config_mod.load(cfg_path)
+    if flight_unit(cfg) != 1.0:
+        raise SoakError(f"{cfg_path}: gains.saturation_width = {flight_unit(cfg):g}: the soak "
+                        f"driver flies the runtime without the length-unit adapter "
+                        f"(vtolgen_units.h), so it takes configs with the paper's widths only; "
+                        f"delete the line (and re-tune) to soak the paper's law")
+    return cfg
+
+
 def rt_params(cfg, dt_max=DT_MAX):
     """vtolgen_rt_params, flat: the config vector, delta_r, delta_rz, dt_max, actuator limits."""
     return list(rt_params_vector(cfg, dt_max))
@@ -261,7 +276,7 @@ def check_report(rep, cfg, sc):
 
 def soak(kind="short", cfg_path=DEFAULT_CONFIG, twin=None, trace=False, progress=False):
     """Build, run, check; returns (report dict, failures)."""
-    cfg = config_mod.load(cfg_path)
+    cfg = load_soak_config(cfg_path)
     sc = scenario(cfg, kind)
     scen = write_scenario(sc, OUT_DIR / f"soak-{kind}.scenario")
     exe = build_driver("float")
@@ -363,7 +378,7 @@ def _ulp_diff(a, b):
 
 def determinism(cfg_path=DEFAULT_CONFIG, n_open=20000):
     """Returns (report dict, failures)."""
-    cfg = config_mod.load(cfg_path)
+    cfg = load_soak_config(cfg_path)
     sc = scenario(cfg, "short")
     scen = write_scenario(sc, OUT_DIR / "soak-short.scenario")
     rep, bad = {"bound_ulp": BOUND_ULP, "runs": {}, "builds": {}}, []

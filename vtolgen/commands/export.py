@@ -8,7 +8,11 @@ initializer from a config (every number formatted by vtolgen/export.py lit).
     config's [plant] disturbance (simulations only: a flight stack building with -Werror has
     no use for it).
 The config is checked with the runtime's own rules (vtolgen.validation) in double and float
-before anything is written: a header that init would reject is never produced.
+before anything is written: a header that init would reject is never produced. A config with
+a [gains] saturation_width c (the length-unit extension) is checked in its unit: its header
+holds the SI parameters and VTOLGEN_EXPORT_LENGTH_UNIT, for vtolgen_units_params before init
+(init on the SI numbers as they are refuses gains tuned for the width, as the paper's
+widths would).
 Exit status: 0 written, 2 bad config or arguments (the message names the key)."""
 import sys
 from pathlib import Path

@@ -394,9 +394,22 @@ def tune_limits(cfg, args):
     return lim
 
 
+def similar_start(cfg, mode, c=1.0):
+    """--start similar: the gains of configs/default.toml (practical) or configs/theorem.toml
+    (theorem) scaled to cfg's inertia (tuning.similarity_start). cfg is in the unit c it is
+    tuned in (in_flight_unit), so the reference is taken to that unit too."""
+    from vtolgen.verify.gains.tuning import similarity_start
+    ref = config_mod.load(DEFAULT_CONFIG if mode == "practical" else
+                          DEFAULT_CONFIG.parent / "theorem.toml")
+    if c != 1.0:
+        from vtolgen.derive.units import in_length_unit
+        ref = in_length_unit(ref, c)
+    return similarity_start(cfg, ref)
+
+
 def run_tune(cfg, args, out):
     from vtolgen.verify.gains.tuning import (binding_limits, config_with, free_gains, gains_of,
-                                             similarity_start, tune)
+                                             tune)
     if not args.seeds >= 1:
         raise OptionError(f"--seeds: expected a whole number >= 1, got {args.seeds}")
     lim = tune_limits(cfg, args)
@@ -414,8 +427,7 @@ def run_tune(cfg, args, out):
                   f"(decay rate kept >= {lim.min_decay:g} 1/s)\n")
     start = None
     if args.start == "similar":
-        ref = DEFAULT_CONFIG if args.tune == "practical" else DEFAULT_CONFIG.parent / "theorem.toml"
-        start = similarity_start(cfg, config_mod.load(ref))
+        start = similar_start(cfg, args.tune, getattr(args, "saturation_width", None) or 1.0)
     out.write(start_report(cfg, start or gains_of(cfg), args.tune, lim))
     best = None
     for seed in range(args.seeds):
@@ -437,9 +449,9 @@ def run_tune(cfg, args, out):
     out.write(binding_report(bind))
     if args.write:
         c = getattr(args, "saturation_width", None) or 1.0
-        if c != 1.0:   # the length-unit extension: back to SI, carrying the width
+        if c != 1.0:   # the length-unit extension: the gains back to SI, carrying the width
             from vtolgen.derive.units import with_saturation_width
-            Path(args.write).write_text(toml_of(with_saturation_width(tuned, c)))
+            Path(args.write).write_text(toml_of(with_saturation_width(args.config_si, tuned, c)))
         else:
             Path(args.write).write_text(toml_of(tuned))
         out.write(f"  wrote {args.write}\n")
@@ -454,8 +466,7 @@ def run(args):
     from vtolgen import validation
     try:
         cfg = config_mod.load(args.config)
-        validation.check_config(cfg, "double")
-    except (config_mod.ConfigError, validation.ValidationError) as e:
+    except config_mod.ConfigError as e:
         print(f"vtolgen gains: {e}", file=sys.stderr)
         return 2
     try:
@@ -471,23 +482,39 @@ def run(args):
 
 
 def in_flight_unit(cfg, args, out):
-    """A config with a [gains] saturation_width c (the length-unit extension, derive/units.py)
-    is analysed and tuned where the runtime flies it, in the unit of c metres: the config
-    converted (units.in_flight_unit), the options with a length too (--max-thrust / c,
-    --max-torque / c^2, in tune_limits), said in a line first; --write converts back to SI.
-    Without a width: (cfg, args) unchanged."""
+    """The config checked with the runtime's rules (ValidationError) and, with a [gains]
+    saturation_width c (the length-unit extension, derive/units.py; --saturation-width
+    replaces the config's), analysed and tuned where the runtime flies it, in the unit of c
+    metres: the config converted (units.in_flight_unit), the options with a length too
+    (--max-thrust / c, --max-torque / c^2, in tune_limits), said in a line first; --write
+    converts the gains back to SI (args.config_si: the config in SI with its width). With
+    `--tune --start similar` the config's own gains are not used, so the check sees the
+    start's gains instead (a config whose gains were tuned for another width can be
+    re-tuned). Without a width: (cfg, args) unchanged but for args.config_si."""
     from vtolgen.derive import units
+    if args.max_thrust is not None:   # checked as the user gave it, before any conversion
+        from vtolgen.verify.gains.tuning import check_max_thrust
+        try:
+            check_max_thrust(args.max_thrust)
+        except ValueError as e:
+            raise OptionError(str(e)) from None
     if args.saturation_width is not None:
         try:
             w = units.check_unit(args.saturation_width, "--saturation-width")
         except ValueError as e:
             raise OptionError(str(e)) from None
         cfg = dataclasses.replace(cfg, saturation_width=w)
-        from vtolgen import validation
-        validation.check_config(cfg, "double")   # the runtime's rules, in that unit
     c = units.flight_unit(cfg)
+    if args.tune and args.start == "similar":
+        from vtolgen.verify.gains.tuning import config_with
+        cu = units.in_flight_unit(cfg)
+        cu = config_with(cu, similar_start(cu, args.tune, c))
+        cfg = units.with_saturation_width(cfg, cu, c) if c != 1.0 else cu
+    from vtolgen import validation
+    validation.check_config(cfg, "double")   # the runtime's rules, in the unit c
     args = argparse.Namespace(**vars(args))
     args.saturation_width = c
+    args.config_si = cfg
     if c == 1.0:
         return cfg, args
     out.write(f"length-unit extension: gains.saturation_width = {c:g} m, so everything below "
