@@ -527,14 +527,8 @@ def in_flight_unit(cfg, args, out):
 
 
 def analyse(cfg, args, out):
-    """Everything `vtolgen gains` prints for a loaded, validated config (OptionError for a bad
-    option value)."""
-    if args.max_thrust is not None:
-        from vtolgen.verify.gains.tuning import check_max_thrust
-        try:
-            check_max_thrust(args.max_thrust)
-        except ValueError as e:
-            raise OptionError(str(e)) from None
+    """Everything `vtolgen gains` prints for a config loaded and validated by in_flight_unit
+    (which checked --max-thrust as given; OptionError for another bad option value)."""
     report = {"config": str(args.config)}
     if args.tune:
         cfg, report["tuning"] = run_tune(cfg, args, out)
