@@ -62,19 +62,24 @@ def run_export(*args):
                           capture_output=True, text=True)
 
 
-def roundtrip(tmp_path, cfg_path, precision):
-    hdr = tmp_path / "exported.h"
-    res = run_export("--config", str(cfg_path), "--out", str(hdr))
-    assert res.returncode == 0, res.stderr
-    src = tmp_path / "main.c"
-    src.write_text(PROGRAM)
-    exe = tmp_path / f"main-{precision}"
+def compile_and_run(tmp_path, program, precision, name="main"):
+    """`program` (C, including tmp_path's exported.h) built with the runtime and the generated
+    step under the strict flags, run; its output lines."""
+    src = tmp_path / f"{name}.c"
+    src.write_text(program)
+    exe = tmp_path / f"{name}-{precision}"
     flags = STRICT + (["-DVTOLGEN_FLOAT"] if precision == "float" else [])
     sources = sorted(str(p) for p in RUNTIME.glob("*.c")) + sorted(str(p) for p in GENERATED.glob("*.c"))
     subprocess.run(["gcc", *flags, "-O1", f"-I{tmp_path}", f"-I{GENERATED}", f"-I{RUNTIME}",
                     str(src), *sources, "-lm", "-o", str(exe)], check=True)
-    out = subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout.splitlines()
-    return hdr, out
+    return subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout.splitlines()
+
+
+def roundtrip(tmp_path, cfg_path, precision):
+    hdr = tmp_path / "exported.h"
+    res = run_export("--config", str(cfg_path), "--out", str(hdr))
+    assert res.returncode == 0, res.stderr
+    return hdr, compile_and_run(tmp_path, PROGRAM, precision)
 
 
 @pytest.mark.parametrize("precision", ["double", "float"])
@@ -207,14 +212,7 @@ def test_a_width_config_inits_in_its_unit(tmp_path, precision):
     hdr = tmp_path / "exported.h"
     res = run_export("--config", str(path), "--out", str(hdr), "--dt-max", "0.01")
     assert res.returncode == 0, res.stderr
-    src = tmp_path / "main.c"
-    src.write_text(UNIT_PROGRAM)
-    exe = tmp_path / f"unit-{precision}"
-    flags = STRICT + (["-DVTOLGEN_FLOAT"] if precision == "float" else [])
-    sources = sorted(str(p) for p in RUNTIME.glob("*.c")) + sorted(str(p) for p in GENERATED.glob("*.c"))
-    subprocess.run(["gcc", *flags, "-O1", f"-I{tmp_path}", f"-I{GENERATED}", f"-I{RUNTIME}",
-                    str(src), *sources, "-lm", "-o", str(exe)], check=True)
-    out = subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout.splitlines()
+    out = compile_and_run(tmp_path, UNIT_PROGRAM, precision, "unit")
     assert out[0] == paper.value.status and out[0] != "OK"
     assert out[1] == out[2] == "OK"
     got = np.array([float.fromhex(x) for x in out[3:]])
