@@ -115,6 +115,16 @@ def flight_unit(cfg):
     return float(getattr(cfg, "saturation_width", 1.0))
 
 
+def requested_unit(cfg, length_unit=None):
+    """The unit a binding flies cfg in: its saturation width, or `length_unit` (not checked
+    here) for a config without one; both given: ValueError (which unit would it be?)."""
+    width = flight_unit(cfg)
+    if length_unit is not None and width != 1.0:
+        raise ValueError(f"{cfg.path}: gains.saturation_width = {width:g} sets the length "
+                         f"unit already; do not pass length_unit as well")
+    return width if length_unit is None else length_unit
+
+
 def in_flight_unit(cfg):
     """The config converted to the unit it is flown in (in_length_unit by flight_unit), with
     no width left to apply (saturation_width 1): what the runtime is initialized with

@@ -24,12 +24,15 @@ vtolgen_cf_result vtolgen_cf_init(vtolgen_cf *self, const vtolgen_rt_params *prm
   return vtolgen_cf_init_unit(self, prm, VTOLGEN_R(1.0), main_rate_hz, control_rate_hz);
 }
 
-/* prm (SI) in the object's unit, in the work buffer prm_unit; c = 1: prm itself */
-static const vtolgen_rt_params *params_in_unit(vtolgen_cf *self, const vtolgen_rt_params *prm)
+/* prm (SI) in the object's unit: *out is prm itself (c = 1) or the work buffer prm_unit; the
+ * status of the conversion */
+static vtolgen_rt_status params_in_unit(vtolgen_cf *self, const vtolgen_rt_params *prm,
+                                        const vtolgen_rt_params **out)
 {
-  if (!self->scaled) return prm;
-  self->last_status = vtolgen_units_params(prm, self->length_unit, &self->prm_unit);
-  return self->last_status == VTOLGEN_RT_OK ? &self->prm_unit : (const vtolgen_rt_params *)0;
+  *out = prm;
+  if (!self->scaled) return VTOLGEN_RT_OK;
+  *out = &self->prm_unit;
+  return vtolgen_units_params(prm, self->length_unit, &self->prm_unit);
 }
 
 vtolgen_cf_result vtolgen_cf_init_unit(vtolgen_cf *self, const vtolgen_rt_params *prm,
@@ -46,8 +49,8 @@ vtolgen_cf_result vtolgen_cf_init_unit(vtolgen_cf *self, const vtolgen_rt_params
   if (self->last_status != VTOLGEN_RT_OK) return VTOLGEN_CF_ERR_PARAMS;
   self->length_unit = c;
   self->scaled = c < VTOLGEN_R(1.0) || c > VTOLGEN_R(1.0);
-  p = params_in_unit(self, prm);
-  if (!p) return VTOLGEN_CF_ERR_PARAMS;
+  self->last_status = params_in_unit(self, prm, &p);
+  if (self->last_status != VTOLGEN_RT_OK) return VTOLGEN_CF_ERR_PARAMS;
   self->last_status = vtolgen_rt_init(&self->rt, p);
   if (self->last_status != VTOLGEN_RT_OK) return VTOLGEN_CF_ERR_PARAMS;
   self->divider = main_rate_hz / control_rate_hz;
@@ -60,13 +63,11 @@ vtolgen_cf_result vtolgen_cf_init_unit(vtolgen_cf *self, const vtolgen_rt_params
 vtolgen_rt_status vtolgen_cf_set_params(vtolgen_cf *self, const vtolgen_rt_params *prm)
 {
   const vtolgen_rt_params *p;
+  vtolgen_rt_status st;
   if (!self || !prm) return VTOLGEN_RT_ERR_NULL;
   if (self->magic != VTOLGEN_CF_MAGIC) return VTOLGEN_RT_ERR_NOT_INITIALIZED;
-  if (!self->scaled) return vtolgen_rt_set_params(&self->rt, prm);
-  if (vtolgen_units_params(prm, self->length_unit, &self->prm_unit) != VTOLGEN_RT_OK)
-    return VTOLGEN_RT_ERR_LENGTH_UNIT;   /* not reached: the unit was checked at init */
-  p = &self->prm_unit;
-  return vtolgen_rt_set_params(&self->rt, p);
+  st = params_in_unit(self, prm, &p);   /* cannot fail: the unit was checked at init */
+  return st != VTOLGEN_RT_OK ? st : vtolgen_rt_set_params(&self->rt, p);
 }
 
 /* Heading about NWU +z of a scalar-last body -> world quaternion (yaw of a z-y-x sequence). */

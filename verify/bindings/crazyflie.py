@@ -92,10 +92,7 @@ class CrazyflieCore:
         self._obj = ctypes.create_string_buffer(self.lib.vtolgen_cf_sizeof())
         prm = np.ascontiguousarray(rt_params_vector(cfg, dt_max), dtype=self.dtype)
         assert prm.size == RT_PARAMS_SIZE
-        if length_unit is not None and units.flight_unit(cfg) != 1.0:
-            raise ValueError(f"{cfg.path}: gains.saturation_width = {units.flight_unit(cfg):g} "
-                             f"sets the length unit already; do not pass length_unit as well")
-        c = units.flight_unit(cfg) if length_unit is None else float(length_unit)
+        c = float(units.requested_unit(cfg, length_unit))   # a bad unit: refused by the C
         self.length_unit = c
         r = (self.lib.vtolgen_cf_init(self._obj, prm, main_rate, control_rate) if c == 1.0 else
              self.lib.vtolgen_cf_init_unit(self._obj, prm, self.real(c), main_rate, control_rate))

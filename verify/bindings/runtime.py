@@ -163,12 +163,8 @@ class Runtime:
     def __init__(self, cfg, precision="double", dt_max=0.1, generated=None, length_unit=None):
         if precision not in ("double", "float"):
             raise ValueError(f"precision must be 'double' or 'float', not {precision!r}")
-        width = units.flight_unit(cfg)
-        if length_unit is not None and width != 1.0:
-            raise ValueError(f"{cfg.path}: gains.saturation_width = {width:g} sets the length "
-                             f"unit already; do not pass length_unit as well")
-        self.unit = (None if length_unit is None and width == 1.0 else
-                     units.check_unit(width if length_unit is None else length_unit))
+        c = units.requested_unit(cfg, length_unit)
+        self.unit = None if length_unit is None and c == 1.0 else units.check_unit(c)
         from vtolgen import validation
         gdir = Path(generated or GENERATED)
         validation.check_generated(cfg, gdir, "the C runtime")

@@ -425,9 +425,7 @@ def run_tune(cfg, args, out):
     if lim.drag is not None:
         out.write(f"  objective: the predicted circle error under the drag {list(lim.drag)} 1/s "
                   f"(decay rate kept >= {lim.min_decay:g} 1/s)\n")
-    start = None
-    if args.start == "similar":
-        start = similar_start(cfg, args.tune, getattr(args, "saturation_width", None) or 1.0)
+    start = args.start_gains
     out.write(start_report(cfg, start or gains_of(cfg), args.tune, lim))
     best = None
     for seed in range(args.seeds):
@@ -490,7 +488,7 @@ def in_flight_unit(cfg, args, out):
     converts the gains back to SI (args.config_si: the config in SI with its width). With
     `--tune --start similar` the config's own gains are not used, so the check sees the
     start's gains instead (a config whose gains were tuned for another width can be
-    re-tuned). Without a width: (cfg, args) unchanged but for args.config_si."""
+    re-tuned; args.start_gains). Without a width: (cfg, args) unchanged but for those two."""
     from vtolgen.derive import units
     if args.max_thrust is not None:   # checked as the user gave it, before any conversion
         from vtolgen.verify.gains.tuning import check_max_thrust
@@ -505,16 +503,19 @@ def in_flight_unit(cfg, args, out):
             raise OptionError(str(e)) from None
         cfg = dataclasses.replace(cfg, saturation_width=w)
     c = units.flight_unit(cfg)
+    start = None
     if args.tune and args.start == "similar":
         from vtolgen.verify.gains.tuning import config_with
         cu = units.in_flight_unit(cfg)
-        cu = config_with(cu, similar_start(cu, args.tune, c))
+        start = similar_start(cu, args.tune, c)
+        cu = config_with(cu, start)
         cfg = units.with_saturation_width(cfg, cu, c) if c != 1.0 else cu
     from vtolgen import validation
     validation.check_config(cfg, "double")   # the runtime's rules, in the unit c
     args = argparse.Namespace(**vars(args))
     args.saturation_width = c
     args.config_si = cfg
+    args.start_gains = start   # --start similar: the search's start (run_tune), else None
     if c == 1.0:
         return cfg, args
     out.write(f"length-unit extension: gains.saturation_width = {c:g} m, so everything below "
