@@ -499,7 +499,6 @@ static void test_length_unit(tio_counts *c)
     vtolgen_cf_setpoint pu = sp;
     int i;
     st.position[0] = VTOLGEN_R(0.1) + VTOLGEN_R(0.01) * (vtolgen_real)k;
-    su.position[0] = st.position[0];
     for (i = 0; i < 3; ++i) {
       su.position[i] = st.position[i] / unit;
       su.velocity[i] = st.velocity[i] / unit;
