@@ -42,32 +42,31 @@ static void div33(vtolgen_real m[3][3], vtolgen_real d)
 vtolgen_rt_status vtolgen_units_params(const vtolgen_rt_params *si, vtolgen_real c,
                                        vtolgen_rt_params *out)
 {
-  vtolgen_rt_params u;
   vtolgen_real c2;
   if (!si || !out) return VTOLGEN_RT_ERR_NULL;
   if (vtolgen_units_check(c) != VTOLGEN_RT_OK) return VTOLGEN_RT_ERR_LENGTH_UNIT;
+  /* every check is above: from here on nothing fails, so out is written only on success */
   c2 = c * c;
-  u = *si;
+  if (out != si) *out = *si;   /* then converted in place: no copy on the stack */
   /* the config (length exponents of derive/units.py CONFIG_EXPONENT); mass, k1, kv, k_theta,
    * Gamma_v, K_q, gamma_theta1, gamma_theta2, delta_alpha (and a drag build's D) stay */
-  u.cfg.gravity /= c;
-  div33(u.cfg.inertia, c2);
-  div33(u.cfg.K_w, c2);
-  u.cfg.gamma_q /= c2;
-  u.cfg.gamma_theta3 /= c2;
-  u.cfg.delta_a /= c;
-  u.cfg.delta_b /= c2;
-  u.cfg.eps_alpha[0] /= c;
-  u.cfg.eps_alpha[1] /= c;
-  u.cfg.eps_alpha[2] /= c2;
+  out->cfg.gravity /= c;
+  div33(out->cfg.inertia, c2);
+  div33(out->cfg.K_w, c2);
+  out->cfg.gamma_q /= c2;
+  out->cfg.gamma_theta3 /= c2;
+  out->cfg.delta_a /= c;
+  out->cfg.delta_b /= c2;
+  out->cfg.eps_alpha[0] /= c;
+  out->cfg.eps_alpha[1] /= c;
+  out->cfg.eps_alpha[2] /= c2;
   /* Assumption 1 (m/s^2), the step bound (s) stays, the actuator limits (N, N m; 0 and +Inf,
    * the "off" encodings, stay what they are) */
-  u.delta_r /= c;
-  u.delta_rz /= c;
-  u.thrust_min /= c;
-  u.thrust_max /= c;
-  div3(u.torque_max, c2);
-  *out = u;
+  out->delta_r /= c;
+  out->delta_rz /= c;
+  out->thrust_min /= c;
+  out->thrust_max /= c;
+  div3(out->torque_max, c2);
   return VTOLGEN_RT_OK;
 }
 

@@ -737,6 +737,15 @@ static void test_units(tio_counts *c)
             && vtolgen_units_params(NULL, ONE, &p1) == VTOLGEN_RT_ERR_NULL,
             "units", "and nothing changed");
   {
+    /* in place (si == out) as into another struct; a refused unit leaves out as it was */
+    vtolgen_rt_params inplace = prm, kept = ph;
+    tio_check(c, vtolgen_units_params(&inplace, hc, &inplace) == VTOLGEN_RT_OK
+              && memcmp(&inplace, &ph, sizeof ph) == 0
+              && vtolgen_units_params(&prm, (vtolgen_real)NAN, &ph) == VTOLGEN_RT_ERR_LENGTH_UNIT
+              && memcmp(&kept, &ph, sizeof ph) == 0,
+              "units", "converted in place alike; out untouched when refused");
+  }
+  {
     /* c and c^2 both scale: a c whose square underflows or overflows the precision */
 #ifdef VTOLGEN_FLOAT
     const vtolgen_real tiny = VTOLGEN_R(1e-20), huge = VTOLGEN_R(1e20);
