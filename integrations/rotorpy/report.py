@@ -249,6 +249,7 @@ def update_docs(md, img_src):
 
 
 def main(argv=None):
+    from vtolgen.verify.gains.tuning import add_limit_options
     p = argparse.ArgumentParser(prog="python -m vtolgen.integrations.rotorpy.report",
                                 description=__doc__.split("\n\n")[0])
     p.add_argument("--out", default="out/rotorpy")
@@ -268,13 +269,7 @@ def main(argv=None):
                         "scenario flown with it beside SE3Control; writes unit-VEHICLE.md")
     p.add_argument("--vehicle", choices=VEHICLES, default="crazyflie",
                    help="with --length-unit (default crazyflie)")
-    p.add_argument("--max-thrust", type=float, metavar="N",
-                   help="with --length-unit: the thrust limit of the search, N (default: the "
-                        "motor box, as vtolgen gains --tune)")
-    p.add_argument("--min-gain-margin", type=float, metavar="K",
-                   help="with --length-unit: the sampled loop's gain margin kept (default 2)")
-    p.add_argument("--min-phase-margin", type=float, metavar="DEG",
-                   help="with --length-unit: the phase margin kept, deg (default 30)")
+    add_limit_options(p, "with --length-unit")
     a = p.parse_args(argv)
     if not (a.duration > 1 and a.jobs >= 1):
         p.error("--duration must be > 1 s and --jobs >= 1")

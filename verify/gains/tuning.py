@@ -174,6 +174,24 @@ def check_max_thrust(x):
     return float(x)
 
 
+def add_limit_options(parser, scope, thrust_use=None):
+    """The options Limits.with_options reads (--max-thrust, --min-gain-margin,
+    --min-phase-margin): one definition for every front-end that tunes. scope: when they
+    apply, the first words of each help ("with --tune"); thrust_use: what --max-thrust does
+    there when it is more than the search's limit."""
+    use = thrust_use or f"{scope}: the search's thrust limit"
+    parser.add_argument("--max-thrust", type=float, metavar="N",
+                        help=f"{use}, N (the search's default: the motor box of "
+                             f"[vehicle.motors] or the [vehicle] actuator keys, "
+                             f"derive/actuators.py; without them 2 m g)")
+    parser.add_argument("--min-gain-margin", type=float, metavar="K",
+                        help=f"{scope} and a loop model: every channel stays stable with its "
+                             f"gain x K and / K (default 2, 6 dB; > 1)")
+    parser.add_argument("--min-phase-margin", type=float, metavar="DEG",
+                        help=f"{scope} and a loop model: every channel stays stable with DEG of "
+                             f"extra phase lag (default 30; 0 <= DEG < 90)")
+
+
 @dataclass
 class Limits:
     max_thrust: float                 # N

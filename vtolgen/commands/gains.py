@@ -33,6 +33,7 @@ class OptionError(ValueError):
 
 
 def add_arguments(p):
+    from vtolgen.verify.gains.tuning import add_limit_options
     p.epilog = ("the table: one row per hypothesis of Theorem 1 (kind condition), per bound "
                 "the proof uses\n(lemma, computed by optimization over the admissible set), "
                 "per vehicle limit given\n(limit), and rows for information (info); value, "
@@ -45,12 +46,10 @@ def add_arguments(p):
                    help="vehicle, gains, projection and [plant] disturbance, TOML (default: "
                         "configs/default.toml)")
     p.add_argument("--json", metavar="FILE", help="also write everything as JSON to FILE")
-    p.add_argument("--max-thrust", type=float, metavar="N",
-                   help="vehicle thrust limit in N: adds the row m u_t_bar <= N "
-                        "(default for --tune: 2 m g)")
     p.add_argument("--max-torque", metavar="X,Y,Z",
-                   help="per-axis torque limits in N m for --tune (default: lever_arm (T_max - "
-                        "m g)/2 for roll and pitch, a tenth of it for yaw)")
+                   help="per-axis torque limits in N m for --tune (default: the motor box of "
+                        "[vehicle.motors] or the [vehicle] actuator keys; without them "
+                        "lever_arm (T_max - m g)/2 for roll and pitch, a tenth of it for yaw)")
     p.add_argument("--strict", action="store_true",
                    help="exit 1 unless every condition, lemma and limit holds")
     p.add_argument("--check-linearization", action="store_true",
@@ -67,13 +66,10 @@ def add_arguments(p):
                         "(of kp, kv, k_theta, gamma_v, kq_xy, kq_z, kw_xy, kw_z, gamma_q, "
                         "gamma_theta1, gamma_theta2, gamma_theta3)")
     p.add_argument("--max-rate", type=float, metavar="R",
-                   help="with --tune: fastest closed-loop mode allowed, 1/s (default 25)")
-    p.add_argument("--min-gain-margin", type=float, metavar="K",
-                   help="with --tune and a loop model: every channel stays stable with its gain "
-                        "x K and / K (default 2, 6 dB; > 1)")
-    p.add_argument("--min-phase-margin", type=float, metavar="DEG",
-                   help="with --tune and a loop model: every channel stays stable with DEG of "
-                        "extra phase lag (default 30; 0 <= DEG < 90)")
+                   help="with --tune: fastest closed-loop mode allowed, 1/s (default 25; "
+                        "none with a loop model, whose margins stand in for it)")
+    add_limit_options(p, "with --tune", thrust_use="the vehicle's thrust limit: adds the row "
+                      "m u_t_bar <= N to the report, and with --tune limits the search")
     p.add_argument("--write", metavar="FILE", help="with --tune: write the tuned config to FILE")
     p.add_argument("--saturation-width", type=float, metavar="M",
                    help="length-unit extension (derive/units.py): analyse (and with --tune tune) "
