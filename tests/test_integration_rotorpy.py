@@ -1,6 +1,7 @@
 """The rotorpy integration (integrations/rotorpy/, `vtolgen[rotorpy]`): the controller class in
 rotorpy 3.0.0's own Environment, flying rotorpy's vehicles with their motor dynamics and
-aerodynamics. Short flights here (a few seconds each); `make sim` flies the 30 s comparison
+aerodynamics. Short flights here (a few seconds each; the README's example as printed, 10 s);
+`make sim` flies the 30 s comparison
 against rotorpy's SE3Control (docs/simulation.md)."""
 import numpy as np
 import pytest
@@ -304,3 +305,34 @@ def test_length_unit_report_table_and_refusals():
         with pytest.raises(SystemExit) as e:
             R.main(bad)
         assert e.value.code == 2
+
+
+def readme_rotorpy_example():
+    """The README's rotorpy example, the python block after its '**rotorpy**' paragraph."""
+    from vtolgen.paths import ROOT
+    text = (ROOT / "README.md").read_text()
+    start = text.index("**rotorpy**")
+    begin = text.index("```python\n", start) + len("```python\n")
+    return text[begin:text.index("```", begin)]
+
+
+def test_readme_rotorpy_example_runs_as_printed(monkeypatch):
+    """The README's few lines, executed as printed from the repository root (its config path is
+    relative): the 10 s flight ends at rotorpy's end time, every error finite, and the vehicle,
+    started at rotorpy's default state (the origin) 1 m off the circle's start, closes more than
+    half of that distance without ever straying further than it started."""
+    from rotorpy.simulate import ExitStatus
+    from vtolgen.paths import ROOT
+    code = readme_rotorpy_example()
+    assert "env.run(" in code and "VtolgenController(" in code
+    monkeypatch.chdir(ROOT)
+    ns = {}
+    exec(compile(code, "README.md (rotorpy example)", "exec"), ns)
+    res = ns["result"]
+    assert res["exit"] == ExitStatus.TIMEOUT, res["exit"]
+    t = np.asarray(res["time"])
+    e = np.linalg.norm(np.asarray(res["state"]["x"]) - np.asarray(res["flat"]["x"]), axis=1)
+    assert t[-1] >= 10.0 - 1e-9
+    assert np.all(np.isfinite(e))
+    assert e[-1] < 0.5 * e[0], (e[0], e[-1])
+    assert e.max() < 1.1 * e[0], (e[0], e.max())
