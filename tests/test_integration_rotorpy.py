@@ -1,8 +1,7 @@
 """The rotorpy integration (integrations/rotorpy/, `vtolgen[rotorpy]`): the controller class in
 rotorpy 3.0.0's own Environment, flying rotorpy's vehicles with their motor dynamics and
 aerodynamics. Short flights here (a few seconds each; the README's example as printed, 10 s);
-`make sim` flies the 30 s comparison
-against rotorpy's SE3Control (docs/simulation.md)."""
+`make sim` flies the 30 s comparison against rotorpy's SE3Control (docs/simulation.md)."""
 import numpy as np
 import pytest
 
