@@ -256,7 +256,24 @@ def test_floor_of_finds_where_an_error_stays_low():
     res = [{"vehicle": "hummingbird", "scenario": "far-start", "controller": "se3",
             "t": t.tolist(), "err": e.tolist(), "metrics": {"t_end": 9.0}}]
     line = R.floor_table(res).splitlines()[-1]
-    assert line == "| hummingbird, far-start | se3 | 9 s | 4.0 s | 1e-16 / 2.5e-16 / 5e-16 m |"
+    assert line == ("| hummingbird, far-start | se3 | 9 s | 4.0 s | 1e-16 / 2.5e-16 / 5e-16 m "
+                    "| 1e-16 / 3.5e-16 / 1 m |")     # the last 10 s of 9 s: every sample
+    slow = [dict(res[0], t=(2 * t).tolist(), err=np.r_[e[:-1], 2e-15].tolist(),
+                 metrics={"t_end": 18.0})]          # the last 10 s: t >= 8 s, e[4:]
+    line = R.floor_table(slow).splitlines()[-1]
+    assert line == ("| hummingbird, far-start | se3 | 18 s | not within the flight | — "
+                    "| 1e-16 / 3.5e-16 / 2e-15 m |")
+
+
+def test_report_refuses_an_option_it_would_ignore(capsys):
+    """report: --vehicle without --floor or --length-unit, or both of those, exit 2 before
+    anything flies."""
+    from vtolgen.integrations.rotorpy import report as R
+    for argv, msg in ((["--vehicle", "crazyflie"], "--vehicle: only with --length-unit or --floor"),
+                      (["--floor", "--length-unit", "0.3"], "--floor and --length-unit: one at a time")):
+        with pytest.raises(SystemExit) as ex:
+            R.main(argv)
+        assert ex.value.code == 2 and msg in capsys.readouterr().err
 
 
 def test_length_unit_option_in_rotorpy():

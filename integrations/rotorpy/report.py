@@ -12,13 +12,14 @@ rotorpy markers) and docs/img/.
 
     python -m vtolgen.integrations.rotorpy.report --out out/rotorpy [--duration 30]
         [--jobs 2] [--update-docs] [--plot-only]
-    python -m vtolgen.integrations.rotorpy.report --floor [--out out/rotorpy]
+    python -m vtolgen.integrations.rotorpy.report --floor [--vehicle V] [--out out/rotorpy]
     python -m vtolgen.integrations.rotorpy.report --length-unit C [--vehicle V]
         [--max-thrust N] [--min-gain-margin K] [--min-phase-margin DEG]
 
---floor flies the Hummingbird's far start on until the errors stop decaying, and writes when
-each stays below 1e-15 m and where it sits then (floor.md): the floors the 30 s numbers of
-the far start compare (docs/simulation.md). --length-unit measures the length-unit extension
+--floor flies a vehicle's far start (the Hummingbird's by default) on until the errors stop
+decaying, and writes when each stays below 1e-15 m, where it sits then, and where it sits in
+the last 10 s of the flight (floor-VEHICLE.md): the floors the 30 s numbers of the far start
+compare (docs/simulation.md). --length-unit measures the length-unit extension
 (derive/units.py: the saturation widths C instead of 1 m, 1 m/s): the preset re-tuned in that
 unit with the limits given, every scenario flown with it beside SE3Control (unit-VEHICLE.md).
 
@@ -76,25 +77,31 @@ def jobs_of(duration):
     return work + [(v, "circle-drag", "vtolgen-drag", duration) for v in VEHICLES]
 
 
-# --floor: the far start flown on until the errors stop decaying (docs/simulation.md)
-FLOOR_FLIGHTS = (("hummingbird", "far-start", "vtolgen-drag-model", 45.0),
-                 ("hummingbird", "far-start", "se3", 45.0),
-                 ("hummingbird", "far-start", "se3-matched", 80.0))
+# --floor: the far start flown on until the errors stop decaying (docs/simulation.md); per
+# vehicle (controller, seconds): vtolgen with the design-model drag, SE3Control, and
+# SE3Control with the preset's position stiffness (slower, so flown longer)
+FLOOR_FLIGHTS = {"hummingbird": (("vtolgen-drag-model", 45.0), ("se3", 45.0),
+                                 ("se3-matched", 80.0)),
+                 "crazyflie": (("vtolgen-drag-model", 60.0), ("se3", 60.0),
+                               ("se3-matched", 80.0))}
 FLOOR_LEVEL = 1e-15   # m: "at the floor" = below this for the rest of the flight
+FLOOR_LAST = 10.0     # s: the end of the flight summarised whatever the level
 
 
 def floor_table(res):
     """Markdown: per flight, when the error stays below FLOOR_LEVEL and what it does after."""
-    rows = ["| vehicle, scenario | controller | flight | stays below 1e-15 m after | then: min / median / max |",
-            "|---|---|---|---|---|"]
+    rows = ["| vehicle, scenario | controller | flight | stays below 1e-15 m after | then: min / median / max "
+            f"| last {FLOOR_LAST:.0f} s: min / median / max |",
+            "|---|---|---|---|---|---|"]
     for r in res:
-        f = F.floor_of(r["t"], r["err"], FLOOR_LEVEL)
-        after = ("not within the flight" if f is None else
+        t, e = np.asarray(r["t"], float), np.asarray(r["err"], float)
+        f = F.floor_of(t, e, FLOOR_LEVEL)
+        after = ("not within the flight | —" if f is None else
                  f"{f[0]:.1f} s | {f[1]:.2g} / {f[2]:.2g} / {f[3]:.2g} m")
-        if f is None:
-            after += " | —"
+        last = e[t >= t[-1] - FLOOR_LAST]
         rows.append(f"| {r['vehicle']}, {r['scenario']} | {r['controller']} | "
-                    f"{r['metrics']['t_end']:.0f} s | {after} |")
+                    f"{r['metrics']['t_end']:.0f} s | {after} | {last.min():.2g} / "
+                    f"{np.median(last):.2g} / {last.max():.2g} m |")
     return "\n".join(rows)
 
 
@@ -106,8 +113,9 @@ def fly_all(work, jobs, downsample=True):
     return [_one(w, downsample) for w in work]
 
 
-def run_floor(jobs):
-    return fly_all(list(FLOOR_FLIGHTS), jobs, downsample=False)
+def run_floor(vehicle, jobs):
+    work = [(vehicle, "far-start", kind, t) for kind, t in FLOOR_FLIGHTS[vehicle]]
+    return fly_all(work, jobs, downsample=False)
 
 
 def run_all(duration, jobs):
@@ -259,22 +267,28 @@ def main(argv=None):
     p.add_argument("--plot-only", action="store_true",
                    help="redraw from --out/results.json instead of flying")
     p.add_argument("--floor", action="store_true",
-                   help="instead: fly the Hummingbird's far start on to the floating-point floor "
-                        "(vtolgen with the design-model drag and SE3Control 45 s, SE3Control "
-                        "with the preset's position stiffness 80 s; about 4 minutes) and write "
-                        "floor.md")
+                   help="instead: fly --vehicle's far start on to the floating-point floor "
+                        "(vtolgen with the design-model drag and SE3Control 45 s on the "
+                        "Hummingbird, 60 s on the Crazyflie, SE3Control with the preset's "
+                        "position stiffness 80 s; about 4 and 6 minutes) and write "
+                        "floor-VEHICLE.md")
     p.add_argument("--length-unit", type=float, metavar="C",
                    help="instead: the length-unit extension (saturation widths C m, C m/s; "
                         "derive/units.py): --vehicle's preset re-tuned in that unit, every "
                         "scenario flown with it beside SE3Control; writes unit-VEHICLE.md")
-    p.add_argument("--vehicle", choices=VEHICLES, default="crazyflie",
-                   help="with --length-unit (default crazyflie)")
+    p.add_argument("--vehicle", choices=VEHICLES,
+                   help="with --length-unit (default crazyflie) or --floor (default hummingbird)")
     add_limit_options(p, "with --length-unit")
     a = p.parse_args(argv)
     if not (a.duration > 1 and a.jobs >= 1):
         p.error("--duration must be > 1 s and --jobs >= 1")
+    if a.floor and a.length_unit is not None:
+        p.error("--floor and --length-unit: one at a time")
+    if a.vehicle is not None and a.length_unit is None and not a.floor:
+        p.error("--vehicle: only with --length-unit or --floor")
     out = Path(a.out)
     if a.length_unit is not None:
+        a.vehicle = a.vehicle or "crazyflie"
         from vtolgen.derive.units import check_unit
         from vtolgen.verify.gains.tuning import Limits
         try:
@@ -293,8 +307,9 @@ def main(argv=None):
         return 0
     out.mkdir(parents=True, exist_ok=True)
     if a.floor:
-        md = floor_table(run_floor(a.jobs))
-        (out / "floor.md").write_text(md + "\n")
+        vehicle = a.vehicle or "hummingbird"
+        md = floor_table(run_floor(vehicle, a.jobs))
+        (out / f"floor-{vehicle}.md").write_text(md + "\n")
         print(md)
         return 0
     if a.plot_only:
