@@ -352,3 +352,98 @@ def test_readme_rotorpy_example_runs_as_printed(monkeypatch):
     assert np.all(np.isfinite(e))
     assert e[-1] < 0.5 * e[0], (e[0], e[-1])
     assert e.max() < 1.1 * e[0], (e[0], e.max())
+
+
+def _hover_state(qp, **over):
+    s = {"x": np.zeros(3), "v": np.zeros(3), "q": np.array([0.0, 0, 0, 1]), "w": np.zeros(3),
+         "wind": np.zeros(3), "rotor_speeds": np.full(4, F.hover_rotor_speed(qp))}
+    s.update(over)
+    return s
+
+
+def _axis_quat(axis, angle):
+    q = np.zeros(4)
+    q[axis], q[3] = np.sin(angle / 2), np.cos(angle / 2)      # rotorpy: scalar last
+    return q
+
+
+@pytest.mark.parametrize("vehicle", ["crazyflie", "hummingbird"])
+def test_se3_margin_model_is_rotorpys_own_loop_at_hover(vehicle):
+    """se3_margins' channel models against rotorpy's code, by finite differences at hover: the
+    gains K against SE3Control.update (thrust and moment per perturbed state), and the plant's
+    tilt-to-acceleration and moment-to-rate entries against Multirotor.statedot."""
+    from rotorpy.controllers.quadrotor_control import SE3Control
+    from rotorpy.vehicles.multirotor import Multirotor
+    from vtolgen.integrations.rotorpy import se3_margins as S
+    qp = F.vehicle_params(vehicle)
+    ctl, h = SE3Control(qp), 1e-6
+    flat = {k: np.zeros(3) for k in ("x", "x_dot", "x_ddot", "x_dddot", "x_ddddot")}
+    flat.update(yaw=0.0, yaw_dot=0.0, yaw_ddot=0.0)
+
+    def cmd(**over):
+        out = ctl.update(0.0, _hover_state(qp, **over), flat)
+        return np.r_[out["cmd_thrust"], out["cmd_moment"]]
+
+    c0 = cmd()
+    # per channel: (output index, perturbations of the channel's states in model order)
+    cases = {"pitch": (2, [dict(x=np.array([h, 0, 0])), dict(v=np.array([h, 0, 0])),
+                           dict(q=_axis_quat(1, h)), dict(w=np.array([0, h, 0]))]),
+             "roll": (1, [dict(x=np.array([0, h, 0])), dict(v=np.array([0, h, 0])),
+                          dict(q=_axis_quat(0, h)), dict(w=np.array([h, 0, 0]))]),
+             "thrust": (0, [dict(x=np.array([0, 0, h])), dict(v=np.array([0, 0, h]))]),
+             "yaw": (3, [dict(q=_axis_quat(2, h)), dict(w=np.array([0, 0, h]))])}
+    for ch, (i, perts) in cases.items():
+        _, _, K = S.channel_model(ch, qp)
+        fd = np.array([(cmd(**p)[i] - c0[i]) / h for p in perts])
+        np.testing.assert_allclose(-fd, K[0, :len(perts)], rtol=1e-4, atol=1e-9 * abs(K).max(),
+                                   err_msg=ch)
+        assert np.all(K[0, len(perts):] == 0.0)        # the lagged actuator is not fed back
+    veh = Multirotor(qp, aero=False, control_abstraction="cmd_motor_speeds")
+    w0 = {"cmd_motor_speeds": np.full(4, F.hover_rotor_speed(qp))}
+    for ch, axis, row in (("pitch", 1, 0), ("roll", 0, 1)):
+        A, _, _ = S.channel_model(ch, qp)
+        acc = veh.statedot(_hover_state(qp, q=_axis_quat(axis, h)), w0, 0.002)["vdot"][row] / h
+        np.testing.assert_allclose(acc, A[1, 2], rtol=1e-4, err_msg=ch)
+
+
+@pytest.mark.parametrize("vehicle", ["crazyflie", "hummingbird"])
+def test_se3_margins_agree_with_the_nyquist_view(vehicle):
+    """The bisection on the spectral radius (se3_margins.margins) and the broken loop's
+    frequency response give the same margins (closed loop 1 + k L = 0): the phase margin is
+    the smallest 180 deg + arg L over the crossings |L| = 1 (a lag within 180 deg), the gain
+    margins 1 / |L| where L crosses the negative real axis, the smallest above 1 (up) and the
+    largest below 1 (down: the position loop makes the roll and pitch loops conditionally
+    stable)."""
+    from vtolgen.integrations.rotorpy import se3_margins as S
+    qp = F.vehicle_params(vehicle)
+    for ch in ("roll", "pitch", "yaw", "thrust"):
+        m = S.margins(ch, qp)
+        w, L = S.loop_frequency_response(ch, qp)
+        mag = np.abs(L)
+        cross = np.nonzero(np.diff(np.sign(mag - 1.0)))[0]
+        lags = [180.0 + np.degrees(np.angle(L[j])) for j in cross]
+        pm = min([x for x in lags if x <= 180.0], default=180.0)
+        assert abs(pm - m["phase_margin_deg"]) < 0.05, (ch, pm, m)
+        neg = np.nonzero((np.diff(np.sign(L.imag)) != 0) & (L.real[1:] < 0))[0] + 1
+        k = 1.0 / mag[neg]
+        up = min(k[k > 1.0], default=S.MARGIN_MAX_GAIN)
+        down = max(k[k < 1.0], default=1.0 / S.MARGIN_MAX_GAIN)
+        np.testing.assert_allclose(min(up, S.MARGIN_MAX_GAIN), m["gain_up"], rtol=2e-3,
+                                   err_msg=ch)
+        np.testing.assert_allclose(max(down, 1.0 / S.MARGIN_MAX_GAIN), m["gain_down"],
+                                   rtol=2e-3, err_msg=ch)
+
+
+def test_se3_margins_shrink_with_the_motor_lag():
+    """SE3Control's fixed gains lose phase margin as the rotor lag grows (the Crazyflie's own
+    72 ms against 5 ms on the same vehicle), and a lag that destroys the loop is refused
+    with a named error, not given margins."""
+    from vtolgen.integrations.rotorpy import se3_margins as S
+    qp = F.vehicle_params("crazyflie")
+    own = S.margins("roll", qp)["phase_margin_deg"]
+    fast = S.margins("roll", dict(qp, tau_m=0.005))["phase_margin_deg"]
+    assert own < fast
+    with pytest.raises(ValueError, match="roll: the nominal sampled loop is unstable"):
+        S.margins("roll", dict(qp, tau_m=0.5))
+    with pytest.raises(ValueError, match="rate: expected a finite rate > 0"):
+        S.margins("roll", qp, rate=0.0)
