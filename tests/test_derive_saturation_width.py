@@ -273,10 +273,3 @@ def test_theorem_gains_fly_at_their_own_width():
     assert got.saturation_width == th.saturation_width
     for k in ("k1", "K_w", "gamma_theta3"):
         assert np.array_equal(got.values[k], th.values[k])
-
-
-def test_soak_refuses_a_width_config_by_name(capsys):
-    from vtolgen.cli import main
-    assert main(["soak", "short", "--config", str(CONFIGS / "hummingbird.toml")]) == 2
-    err = capsys.readouterr().err
-    assert "gains.saturation_width = 0.3" in err and "soak driver" in err

@@ -214,6 +214,59 @@ def test_driver_names_a_bad_scenario_line(tmp_path):
         soak.run_driver(soak.build_driver("float"), path)
 
 
+def test_soak_flies_a_width_config_in_its_unit():
+    """A config with [gains] saturation_width (the length-unit extension, the Hummingbird
+    preset's 0.3 m) is soaked as a flight stack flies it: the scenario carries the unit, the
+    driver steps vtolgen_units_step, and the short soak's checks pass (faults recovered, the
+    estimates inside their balls in the unit, the reference within the preset's bounds)."""
+    from vtolgen.paths import CONFIGS
+    rep, bad = soak.soak("short", CONFIGS / "hummingbird.toml")
+    assert bad == [] and rep["scenario"]["length_unit"] == 0.3
+    # the climb slowed to the preset's delta_rz = 0.3 (move_duration): the driver's own r''_z
+    np.testing.assert_allclose(rep["worst"]["ref_accel_z"], 0.9 * 0.3, rtol=1e-4)
+    assert rep["status_counts"].get("OK", 0) > 0.99 * rep["steps"]
+    text = (soak.OUT_DIR / "soak-short.scenario").read_text()
+    assert "\nlength_unit 0.3\n" in text
+
+
+def test_soak_in_the_unit_one_is_the_paper_law_bit_for_bit(cfg, tmp_path):
+    """`length_unit 1.0` in a scenario (vtolgen_units_step with c = 1) gives the same hash of
+    every step's status, outputs and estimates as the scenario without it
+    (vtolgen_rt_step); 0.5 gives another flight."""
+    exe = soak.build_driver("float")
+    text = soak.scenario_text(soak.scenario(cfg, "short"))
+    hashes = {}
+    for tag, extra in (("si", ""), ("one", "length_unit 1.0\n"), ("half", "length_unit 0.5\n")):
+        path = tmp_path / f"{tag}.scenario"
+        path.write_text(text + extra)
+        hashes[tag] = soak.run_driver(exe, path)[0]["hash"]
+    assert hashes["one"] == hashes["si"] and hashes["half"] != hashes["si"]
+
+
+@pytest.mark.parametrize("value, words", [("0", "'length_unit' needs a number of metres > 0"),
+                                          ("-0.3", "'length_unit' needs a number of metres > 0"),
+                                          ("nan", "'length_unit': 'nan' is not a finite number"),
+                                          ("inf", "'length_unit': 'inf' is not a finite number"),
+                                          ("1e-30", "vtolgen_units_params rejected the length "
+                                                    "unit 1e-30: ERR_")])
+def test_driver_refuses_a_bad_length_unit(cfg, tmp_path, value, words):
+    path = tmp_path / "bad.scenario"
+    path.write_text(soak.scenario_text(soak.scenario(cfg, "short")) + f"length_unit {value}\n")
+    with pytest.raises(soak.SoakError, match=words):
+        soak.run_driver(soak.build_driver("float"), path)
+
+
+def test_the_short_move_keeps_a_gentle_config_within_delta_rz():
+    """move_duration: the short scenario's climb is 5 s where delta_rz allows it and slower
+    where a config declares gentle vertical motion, its peak |r''_z| then 0.9 delta_rz."""
+    assert soak.move_duration(-1.0, 1.5, 5.0) == 5.0
+    T = soak.move_duration(-1.0, 0.3, 5.0)
+    assert T > 5.0
+    s = np.linspace(0.0, 1.0, 200001)
+    peak = np.max(np.abs(soak._S.deriv(2)(s))) * 1.0 / T ** 2
+    np.testing.assert_allclose(peak, 0.9 * 0.3, rtol=1e-6)
+
+
 def test_ulp_distance():
     one = np.array([1.0, -0.0, 1e-300, -2.0])
     nxt = np.array([np.nextafter(1.0, 2.0), 0.0, np.nextafter(1e-300, 0.0), np.nextafter(-2.0, 0)])

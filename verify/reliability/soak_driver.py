@@ -44,7 +44,8 @@ from vtolgen.verify.bindings.runtime import rt_params_vector
 
 SOAK_DIR = VERIFY / "reliability" / "soak"
 SOAK_SOURCES = [SOAK_DIR / "soak.c", SOAK_DIR / "soak_plant.c", SOAK_DIR / "soak_scenario.c",
-                RUNTIME / "vtolgen_runtime.c", GENERATED / "vtolgen_controller.c",
+                RUNTIME / "vtolgen_runtime.c", RUNTIME / "vtolgen_units.c",
+                RUNTIME / "vtolgen_frames.c", GENERATED / "vtolgen_controller.c",
                 GENERATED / "vtolgen_derive.c"]
 OUT_DIR = BUILD / "reliability"
 # The flags of the shipped build (verify/bindings/cbuild.py STRICT minus -Wconversion/-Wdouble-promotion,
@@ -105,23 +106,28 @@ def build_driver(precision="float", opt="-O2", cc="gcc", tag=None):
 # --- the scenario ---------------------------------------------------------------------------
 
 def load_soak_config(cfg_path):
-    """The config of a soak or determinism run. The driver flies vtolgen_rt_step with the SI
-    parameters; a config with a [gains] saturation_width (the length-unit extension, flown
-    through vtolgen_units.h) is refused (SoakError) rather than flown with the paper's widths,
-    which its gains were not tuned for."""
-    from vtolgen.derive.units import flight_unit
-    cfg = config_mod.load(cfg_path)
-    if flight_unit(cfg) != 1.0:
-        raise SoakError(f"{cfg_path}: gains.saturation_width = {flight_unit(cfg):g}: the soak "
-                        f"driver flies the runtime without the length-unit adapter "
-                        f"(vtolgen_units.h), so it takes configs with the paper's widths only; "
-                        f"delete the line (and re-tune) to soak the paper's law")
-    return cfg
+    """The config of a soak or determinism run. A config with a [gains] saturation_width (the
+    length-unit extension) is flown as a flight stack flies it: the scenario gets its
+    `length_unit` line, and the driver converts the SI parameters with vtolgen_units_params and
+    steps vtolgen_units_step (SI state, setpoint and outputs; runtime/vtolgen_units.h)."""
+    return config_mod.load(cfg_path)
 
 
 def rt_params(cfg, dt_max=DT_MAX):
     """vtolgen_rt_params, flat: the config vector, delta_r, delta_rz, dt_max, actuator limits."""
     return list(rt_params_vector(cfg, dt_max))
+
+
+# the largest |S''| of the rest-to-rest step S of soak_scenario.h (degree 9), on [0, 1]
+_S = np.polynomial.Polynomial([0, 0, 0, 0, 0, 126, -420, 540, -315, 70])
+S2_MAX = float(np.max(np.abs(_S.deriv(2)(np.linspace(0.0, 1.0, 100001)))))
+
+
+def move_duration(dz, delta_rz, shortest, share=0.9):
+    """The duration of a rest-to-rest move by dz (m, NED) whose vertical acceleration stays
+    within `share` of Assumption 1's delta_rz (a config declaring gentle descents gets a slower
+    move), and at least `shortest` s."""
+    return max(float(shortest), math.sqrt(abs(dz) * S2_MAX / (share * float(delta_rz))))
 
 
 def _unit(v):
@@ -143,11 +149,14 @@ def scenario(cfg, kind="short"):
                   "nan_w": (0.1, 0.0), "freeze_q": (0.5, 0.0),
                   # dt_spike: a 30 ms stall of the loop, then 10 ms of corrupt dt values
                   "dt_spike": (0.01, 0.03)}
+    from vtolgen.derive.units import flight_unit
     sc = {"kind": kind, "params": rt_params(cfg),
           "plant": [float(cfg.plant["eps_M"]), float(cfg.plant["lever_arm"]),
                     1.0 if cfg.plant["coupling"] else 0.0],
           "waypoint0": [0.0, 0.0, -2.0], "wind0": F0, "moves": [], "winds": [], "circles": [],
           "faults": []}
+    if flight_unit(cfg) != 1.0:       # the length-unit extension (load_soak_config)
+        sc["length_unit"] = float(flight_unit(cfg))
     if kind == "short":
         # Faults in a settled flight, so that "back below the pre-fault level" means
         # something: the estimates start at their true values (a warm start, as from estimates
@@ -160,7 +169,8 @@ def scenario(cfg, kind="short"):
         ta = [f / m for f in F0]
         tb = [float(cfg.plant["eps_M"]) * f for f in F0]
         sc["estimates0"] = ta + ta + tb
-        sc["moves"].append([1.0, 5.0, 1.0, 1.0, -3.0])
+        sc["moves"].append([1.0, move_duration(-3.0 - sc["waypoint0"][2], cfg.bounds["delta_rz"], 5.0),
+                            1.0, 1.0, -3.0])
         sc["circles"].append([6.0, 120.0, 5.0, 0.5, 1.0])
         sc["winds"].append([96.0, 3.0, *(0.7 * m * delta_a * _unit([-1.0, 0.5, 0.3]))])
         t0s = [18.0, 46.0, 74.0]
@@ -205,6 +215,7 @@ def scenario_text(sc):
              f"{RECOVER_BAND_M!r}",
              f"start {fmt(sc['start'])}", f"waypoint0 {fmt(sc['waypoint0'])}",
              *([f"estimates0 {fmt(sc['estimates0'])}"] if "estimates0" in sc else []),
+             *([f"length_unit {sc['length_unit']!r}"] if "length_unit" in sc else []),
              f"wind0 {fmt(sc['wind0'])}"]
     lines += [f"move {fmt(m)}" for m in sc["moves"]]
     lines += [f"wind {fmt(w)}" for w in sc["winds"]]
@@ -293,6 +304,7 @@ def soak(kind="short", cfg_path=DEFAULT_CONFIG, twin=None, trace=False, progress
     if err.strip():
         rep["driver_stderr"] = err.strip().splitlines()[-20:]
     rep["scenario"] = {k: sc[k] for k in ("kind", "duration", "window_pre", "window_post")}
+    rep["scenario"]["length_unit"] = sc.get("length_unit", 1.0)
     rep["scenario"]["n_faults"] = len(sc["faults"])
     return rep, check_report(rep, cfg, sc)
 

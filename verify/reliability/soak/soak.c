@@ -7,6 +7,9 @@
  *   soak --scenario FILE [--twin] [--trace FILE --trace-every N] [--progress]
  *   soak --open-loop N --dump FILE [--seed S]
  *
+ * A scenario with a `length_unit c` line (the length-unit extension, runtime/vtolgen_units.h)
+ * flies every instance through vtolgen_units_params / vtolgen_units_step in that unit.
+ *
  * Closed loop: every 1/rate s the controller steps on the MEASURED state (the true state,
  * rounded to vtolgen_real, except while a fault corrupts it) and the plant integrates `substeps`
  * RK4 steps with the output held. The driver applies whatever the runtime returns: the
@@ -41,6 +44,7 @@
 #include "soak_plant.h"
 #include "soak_scenario.h"
 #include "vtolgen_runtime.h"
+#include "vtolgen_units.h"
 
 #ifdef VTOLGEN_FLOAT
 #define PRECISION "float"
@@ -93,6 +97,48 @@ static void params_from_flat(const double *flat, vtolgen_rt_params *p)
   int i;
   for (i = 0; i < VTOLGEN_RT_PARAMS_SIZE; ++i) a[i] = (vtolgen_real)flat[i];
   memcpy(p, a, sizeof a); /* packed: checked by the runtime at compile time */
+}
+
+/* The length-unit extension (runtime/vtolgen_units.h): a scenario with `length_unit c` flies the
+ * runtime in a length unit of c metres (saturation widths c m, c m/s), SI in and out as a flight
+ * stack calls it; without that line the runtime is stepped directly (the paper's widths). The
+ * objects hold their estimates in the unit; est_si gives them in SI (m/s^2, N m). */
+static vtolgen_rt_status soak_step(vtolgen_rt *rt, const soak_scenario *sc, const vtolgen_state *x,
+                                   const vtolgen_reference *sp, vtolgen_real dt, vtolgen_outputs *out)
+{
+  return sc->has_length_unit ? vtolgen_units_step(rt, (vtolgen_real)sc->length_unit, x, sp, dt, out)
+                             : vtolgen_rt_step(rt, x, sp, dt, out);
+}
+
+static vtolgen_estimates est_si(const vtolgen_rt *rt, const soak_scenario *sc)
+{
+  vtolgen_estimates e = rt->est;
+  if (sc->has_length_unit) (void)vtolgen_units_get_estimates(rt, (vtolgen_real)sc->length_unit, &e);
+  return e;
+}
+
+static int init_all(const soak_scenario *sc, vtolgen_rt_params *prm, vtolgen_rt *const *objs, int n)
+{
+  vtolgen_rt_status st;
+  int i;
+  params_from_flat(sc->prm, prm);
+  if (sc->has_length_unit) {
+    st = vtolgen_units_params(prm, (vtolgen_real)sc->length_unit, prm); /* in place */
+    if (st != VTOLGEN_RT_OK) {
+      fprintf(stderr, "soak: vtolgen_units_params rejected the length unit %g: %s\n",
+              sc->length_unit, vtolgen_rt_status_name(st));
+      return 0;
+    }
+  }
+  for (i = 0; i < n; ++i) {
+    st = vtolgen_rt_init(objs[i], prm);
+    if (st != VTOLGEN_RT_OK) {
+      fprintf(stderr, "soak: vtolgen_rt_init rejected the parameters%s: %s\n",
+              sc->has_length_unit ? " (in the length unit)" : "", vtolgen_rt_status_name(st));
+      return 0;
+    }
+  }
+  return 1;
 }
 
 static void measure(const soak_state *x, vtolgen_state *m)
@@ -202,31 +248,28 @@ static int run_closed_loop(const soak_scenario *sc, const options *opt)
   int i, f, st;
 
   memset(status_count, 0, sizeof status_count);
-  params_from_flat(sc->prm, &prm);
-  st = vtolgen_rt_init(&ctl, &prm);
-  if (st != VTOLGEN_RT_OK) {
-    fprintf(stderr, "soak: vtolgen_rt_init rejected the parameters: %s\n",
-            vtolgen_rt_status_name(st));
-    return 2;
+  {
+    vtolgen_rt *const objs[4] = {&ctl, &shadow, &twin_b, &twin_c};
+    if (!init_all(sc, &prm, objs, opt->twin ? 4 : 2)) return 2;
   }
-  if (vtolgen_rt_init(&shadow, &prm) != VTOLGEN_RT_OK) return 2;
-  if (opt->twin && (vtolgen_rt_init(&twin_b, &prm) != VTOLGEN_RT_OK
-                    || vtolgen_rt_init(&twin_c, &prm) != VTOLGEN_RT_OK))
-    return 2;
-  if (sc->has_estimates0) { /* warm start, e.g. estimates persisted from a previous flight */
+  if (sc->has_estimates0) { /* warm start (SI), e.g. estimates persisted from a previous flight */
+    vtolgen_rt *const objs[4] = {&ctl, &shadow, &twin_b, &twin_c};
     vtolgen_estimates e0;
     vtolgen_real a[VTOLGEN_ESTIMATES_SIZE];
     for (i = 0; i < VTOLGEN_ESTIMATES_SIZE; ++i) a[i] = (vtolgen_real)sc->estimates0[i];
     memcpy(&e0, a, sizeof a);
-    if (vtolgen_rt_set_estimates(&ctl, &e0) != VTOLGEN_RT_OK
-        || vtolgen_rt_set_estimates(&shadow, &e0) != VTOLGEN_RT_OK
-        || (opt->twin && (vtolgen_rt_set_estimates(&twin_b, &e0) != VTOLGEN_RT_OK
-                          || vtolgen_rt_set_estimates(&twin_c, &e0) != VTOLGEN_RT_OK))) {
-      fprintf(stderr, "soak: vtolgen_rt_set_estimates rejected estimates0\n");
-      return 2;
+    for (i = 0; i < (opt->twin ? 4 : 2); ++i) {
+      st = (int)(sc->has_length_unit
+                     ? vtolgen_units_set_estimates(objs[i], (vtolgen_real)sc->length_unit, &e0)
+                     : vtolgen_rt_set_estimates(objs[i], &e0));
+      if (st != VTOLGEN_RT_OK) {
+        fprintf(stderr, "soak: vtolgen_rt_set_estimates rejected estimates0\n");
+        return 2;
+      }
     }
   }
-  /* delta_i + eps_alpha of the parameters in force (rounded to vtolgen_real), summed in double */
+  /* delta_i + eps_alpha of the parameters in force (in the length unit when there is one, as the
+   * estimates in the objects; rounded to vtolgen_real), summed in double */
   bound[0] = (double)prm.cfg.delta_a + (double)prm.cfg.k_theta + (double)prm.cfg.eps_alpha[0];
   bound[1] = (double)prm.cfg.delta_a + (double)prm.cfg.eps_alpha[1];
   bound[2] = (double)prm.cfg.delta_b + (double)prm.cfg.eps_alpha[2];
@@ -283,7 +326,7 @@ static int run_closed_loop(const soak_scenario *sc, const options *opt)
       vtolgen_state ms;
       vtolgen_outputs os;
       measure(&xs, &ms);
-      if (vtolgen_rt_step(&shadow, &ms, &sp, (vtolgen_real)h, &os) != VTOLGEN_RT_OK) shadow_errors++;
+      if (soak_step(&shadow, sc, &ms, &sp, (vtolgen_real)h, &os) != VTOLGEN_RT_OK) shadow_errors++;
       T_shadow = (double)os.thrust;
       for (i = 0; i < 3; ++i) u_shadow[i] = (double)os.torque[i];
       dev = 0.0;
@@ -299,11 +342,12 @@ static int run_closed_loop(const soak_scenario *sc, const options *opt)
     /* the wind plateau that ends now: estimation errors against the true theta_a, theta_b */
     while (next_wind < sc->n_winds && t >= sc->winds[next_wind].t0) {
       double d1[3], d2[3], d3[3];
+      const vtolgen_estimates es = est_si(&ctl, sc);
       soak_wind(sc, t, F); /* still the plateau's F_d: the transition starts now */
       for (i = 0; i < 3; ++i) {
-        d1[i] = (double)ctl.est.theta1[i] - F[i] / P.m;   /* theta_a = F_d / m */
-        d2[i] = (double)ctl.est.theta2[i] - F[i] / P.m;
-        d3[i] = (double)ctl.est.theta3[i] - P.eps_M * F[i]; /* theta_b = eps_M F_d */
+        d1[i] = (double)es.theta1[i] - F[i] / P.m;   /* theta_a = F_d / m */
+        d2[i] = (double)es.theta2[i] - F[i] / P.m;
+        d3[i] = (double)es.theta3[i] - P.eps_M * F[i]; /* theta_b = eps_M F_d */
       }
       wind_err[next_wind][0] = norm3(d1);
       wind_err[next_wind][1] = norm3(d2);
@@ -380,7 +424,7 @@ static int run_closed_loop(const soak_scenario *sc, const options *opt)
     if (call) {
       vtolgen_estimates est;
       calls++;
-      st = vtolgen_rt_step(&ctl, &meas, &sp, (vtolgen_real)dt, &out);
+      st = soak_step(&ctl, sc, &meas, &sp, (vtolgen_real)dt, &out);
       if (st >= 0 && st < 64) status_count[st]++;
       if (st == VTOLGEN_RT_OK) {
         ok_steps++;
@@ -398,9 +442,9 @@ static int run_closed_loop(const soak_scenario *sc, const options *opt)
         vtolgen_state other = meas;
         int sb, sc_;
         other.p[0] += VTOLGEN_R(0.5); /* other traffic on a third object, in between */
-        sc_ = vtolgen_rt_step(&twin_c, &other, &sp, (vtolgen_real)h, &oc);
+        sc_ = soak_step(&twin_c, sc, &other, &sp, (vtolgen_real)h, &oc);
         (void)sc_;
-        sb = vtolgen_rt_step(&twin_b, &meas, &sp, (vtolgen_real)dt, &ob);
+        sb = soak_step(&twin_b, sc, &meas, &sp, (vtolgen_real)dt, &ob);
         if (sb != st || memcmp(&ob, &out, sizeof ob) != 0
             || memcmp(&twin_b.est, &ctl.est, sizeof ctl.est) != 0)
           twin_mismatch++;
@@ -454,13 +498,14 @@ static int run_closed_loop(const soak_scenario *sc, const options *opt)
       if (e > trace_emax) trace_emax = e;
       if (k % opt->trace_every == opt->trace_every - 1) {
         double ta[3], d1[3];
+        const vtolgen_estimates es = est_si(&ctl, sc);
         soak_wind(sc, t, F);
         for (i = 0; i < 3; ++i) {
           ta[i] = F[i] / P.m;
-          d1[i] = (double)ctl.est.theta1[i] - ta[i];
+          d1[i] = (double)es.theta1[i] - ta[i];
         }
         fprintf(trace, "%.3f,%.6e,%.6e,%.6e,%.6e,%.6e,%.6e,%d\n", t, trace_emax,
-                norm3r(ctl.est.theta1), norm3r(ctl.est.theta2), norm3r(ctl.est.theta3),
+                norm3r(es.theta1), norm3r(es.theta2), norm3r(es.theta3),
                 norm3(d1), T_applied, call ? st : -1);
         trace_emax = 0.0;
       }
@@ -485,13 +530,14 @@ static int run_closed_loop(const soak_scenario *sc, const options *opt)
   {
     double wall = (double)(clock() - c0) / (double)CLOCKS_PER_SEC;
     double F[3], ta[3], tb[3], d1[3], d2[3], d3[3];
+    const vtolgen_estimates es = est_si(&ctl, sc);
     soak_wind(sc, t, F);
     for (i = 0; i < 3; ++i) {
       ta[i] = F[i] / P.m;
       tb[i] = P.eps_M * F[i];
-      d1[i] = (double)ctl.est.theta1[i] - ta[i];
-      d2[i] = (double)ctl.est.theta2[i] - ta[i];
-      d3[i] = (double)ctl.est.theta3[i] - tb[i];
+      d1[i] = (double)es.theta1[i] - ta[i];
+      d2[i] = (double)es.theta2[i] - ta[i];
+      d3[i] = (double)es.theta3[i] - tb[i];
     }
     printf("{\n  \"precision\": \"%s\", \"steps\": %ld, \"controller_calls\": %lu, "
            "\"sim_time_s\": %.6g, \"rate_hz\": %.6g, \"cpu_time_s\": %.3f,\n",
@@ -558,14 +604,12 @@ static int run_open_loop(const soak_scenario *sc, long n, const char *dump_path,
   FILE *dump;
   uint64_t hash = FNV_OFFSET;
   long k;
-  int st, i;
+  int i;
   unsigned long counts[64];
   memset(counts, 0, sizeof counts);
-  params_from_flat(sc->prm, &prm);
-  if ((st = vtolgen_rt_init(&ctl, &prm)) != VTOLGEN_RT_OK) {
-    fprintf(stderr, "soak: vtolgen_rt_init rejected the parameters: %s\n",
-            vtolgen_rt_status_name(st));
-    return 2;
+  {
+    vtolgen_rt *const objs[1] = {&ctl};
+    if (!init_all(sc, &prm, objs, 1)) return 2;
   }
   dump = fopen(dump_path, "wb");
   if (!dump) {
@@ -580,6 +624,7 @@ static int run_open_loop(const soak_scenario *sc, long n, const char *dump_path,
     vtolgen_estimates est;
     double q[4], qn = 0.0;
     vtolgen_real st_r;
+    int st;
     for (i = 0; i < 3; ++i) {
       x.p[i] = (vtolgen_real)(3.0 * rnd());
       x.v[i] = (vtolgen_real)(2.0 * rnd());
@@ -599,7 +644,7 @@ static int run_open_loop(const soak_scenario *sc, long n, const char *dump_path,
     }
     qn = sqrt(qn);
     for (i = 0; i < 4; ++i) x.q[i] = (vtolgen_real)(q[i] / qn);
-    st = vtolgen_rt_step(&ctl, &x, &sp, VTOLGEN_R(1e-3), &out);
+    st = (int)soak_step(&ctl, sc, &x, &sp, VTOLGEN_R(1e-3), &out);
     if (st >= 0 && st < 64) counts[st]++;
     vtolgen_rt_get_estimates(&ctl, &est);
     hash = hash_step(hash, st, &out, &est);

@@ -205,6 +205,14 @@ int soak_scenario_read(FILE *f, soak_scenario *sc)
     } else if (strcmp(w, "estimates0") == 0) {
       if (!read_numbers(&lx, w, sc->estimates0, 9)) return 0;
       sc->has_estimates0 = 1;
+    } else if (strcmp(w, "length_unit") == 0) {
+      if (!read_numbers(&lx, w, &sc->length_unit, 1)) return 0;
+      if (!(sc->length_unit > 0.0)) { /* finite: read_numbers */
+        fprintf(stderr, "soak scenario line %d: 'length_unit' needs a number of metres > 0\n",
+                lx.line);
+        return 0;
+      }
+      sc->has_length_unit = 1;
     } else if (strcmp(w, "waypoint0") == 0) {
       if (!read_numbers(&lx, w, sc->waypoint0, 3)) return 0;
     } else if (strcmp(w, "wind0") == 0) {

@@ -16,7 +16,9 @@
  *   run <duration s> <rate Hz> <substeps> <window_pre s> <window_post s> <band m>
  *       (band: the tolerance above the pre-fault level of the second recovery time)
  *   start <p 3> <v 3> <q 4> <omega 3>                 the initial true state
- *   estimates0 <theta1 3> <theta2 3> <theta3 3>       optional warm start (set_estimates)
+ *   estimates0 <theta1 3> <theta2 3> <theta3 3>       optional warm start (set_estimates), SI
+ *   length_unit <c>                                   optional: fly in a length unit of c m
+ *                                                     (extension, runtime/vtolgen_units.h)
  *   waypoint0 <x y z>
  *   move <t_k> <T_k> <x y z>                          (any number, in time order)
  *   wind0 <Fx Fy Fz>
@@ -67,6 +69,8 @@ typedef struct {
   double start[13];
   int has_estimates0;
   double estimates0[9];
+  int has_length_unit; /* the length-unit extension: saturation widths length_unit m, m/s */
+  double length_unit;
   double waypoint0[3], wind0[3];
   int n_moves, n_winds, n_circles, n_faults;
   soak_step_event moves[SOAK_MAX_EVENTS], winds[SOAK_MAX_EVENTS];
