@@ -267,6 +267,20 @@ def test_the_short_move_keeps_a_gentle_config_within_delta_rz():
     np.testing.assert_allclose(peak, 0.9 * 0.3, rtol=1e-6)
 
 
+def test_reliability_doc_states_the_current_short_soak_hash(cfg):
+    """docs/reliability.md section 3 states the float short soak's hash; it is the one the
+    driver gives now (it changes with any bit of any output, estimate or status)."""
+    import re
+    rep, _ = soak.soak("short")
+    text = (ROOT / "docs" / "reliability.md").read_text()
+    row = next(x for x in text.splitlines() if x.startswith("| float: gcc -O0"))
+    stated = re.findall(r"`([0-9a-f]{16})`", row)[0]
+    assert stated == rep["hash"], (
+        f"docs/reliability.md states the float short soak hash {stated}, the driver gives "
+        f"{rep['hash']}: run `make reliability-determinism` and update the table and the hashes "
+        f"of section 3 (and `vtolgen soak long` for the hour's)")
+
+
 def test_ulp_distance():
     one = np.array([1.0, -0.0, 1e-300, -2.0])
     nxt = np.array([np.nextafter(1.0, 2.0), 0.0, np.nextafter(1e-300, 0.0), np.nextafter(-2.0, 0)])
