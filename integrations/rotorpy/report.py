@@ -286,28 +286,27 @@ def main(argv=None):
         p.error("--floor and --length-unit: one at a time")
     if a.vehicle is not None and a.length_unit is None and not a.floor:
         p.error("--vehicle: only with --length-unit or --floor")
+    vehicle = a.vehicle or ("hummingbird" if a.floor else "crazyflie")
     out = Path(a.out)
     if a.length_unit is not None:
-        a.vehicle = a.vehicle or "crazyflie"
         from vtolgen.derive.units import check_unit
         from vtolgen.verify.gains.tuning import Limits
         try:
             c = check_unit(a.length_unit, "--length-unit")
-            lim = Limits.default_for(config_mod.load(CONFIGS / f"{a.vehicle}.toml")).with_options(
+            lim = Limits.default_for(config_mod.load(CONFIGS / f"{vehicle}.toml")).with_options(
                 a.max_thrust, a.min_gain_margin, a.min_phase_margin)
         except ValueError as e:
             p.error(str(e))
-        summary, res = run_unit(a.vehicle, c, lim, a.duration, a.jobs)
+        summary, res = run_unit(vehicle, c, lim, a.duration, a.jobs)
         md = unit_table(summary, res, a.duration)
         out.mkdir(parents=True, exist_ok=True)
-        (out / f"unit-{a.vehicle}.md").write_text(md + "\n")
-        (out / f"unit-{a.vehicle}.json").write_text(
+        (out / f"unit-{vehicle}.md").write_text(md + "\n")
+        (out / f"unit-{vehicle}.json").write_text(
             json.dumps({"summary": summary, "results": res}, default=float) + "\n")
         print(md)
         return 0
     out.mkdir(parents=True, exist_ok=True)
     if a.floor:
-        vehicle = a.vehicle or "hummingbird"
         md = floor_table(run_floor(vehicle, a.jobs))
         (out / f"floor-{vehicle}.md").write_text(md + "\n")
         print(md)

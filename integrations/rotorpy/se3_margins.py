@@ -25,7 +25,7 @@ import math
 
 import numpy as np
 
-from vtolgen.verify.gains.sampled import MARGIN_MAX_GAIN, _bisect, _hold
+from vtolgen.verify.gains.sampled import MARGIN_MAX_GAIN, STABLE_TOL, _hold, loop_margins
 
 G = 9.81
 CHANNELS = ("thrust", "roll", "pitch", "yaw")
@@ -74,23 +74,17 @@ def discrete(A, B, rate):
 def stable(Phi, Gam, K, k=1.0):
     """The sampled loop x+ = (Phi - Gam k K) x with the complex or real factor k put into the
     broken actuator channel: spectral radius below 1."""
-    return float(np.max(np.abs(np.linalg.eigvals(Phi - k * (Gam @ K))))) < 1.0 - 1e-12
+    return float(np.max(np.abs(np.linalg.eigvals(Phi - k * (Gam @ K))))) < 1.0 - STABLE_TOL
 
 
 def margins(channel, qp, rate=500.0, **gains):
-    """The margins of one channel: gain up and down (factors; MARGIN_MAX_GAIN / its inverse
-    when none is found up to them), gain margin in dB, phase margin in degrees."""
+    """The margins of one channel (verify/gains/sampled.py loop_margins: gain up and down,
+    gain margin in dB, phase margin in degrees)."""
     A, B, K = channel_model(channel, qp, **gains)
     Phi, Gam = discrete(A, B, rate)
     if not stable(Phi, Gam, K):
         raise ValueError(f"{channel}: the nominal sampled loop is unstable (no margins)")
-    st = lambda k: stable(Phi, Gam, K, k)  # noqa: E731
-    up = _bisect(st, 1.0, MARGIN_MAX_GAIN, geometric=True)
-    down = 1.0 / _bisect(lambda x: st(1.0 / x), 1.0, MARGIN_MAX_GAIN, geometric=True)
-    ph = _bisect(lambda p: st(complex(np.exp(-1j * p))), 0.0, math.pi)
-    return {"gain_up": up, "gain_down": down,
-            "gain_margin_db": 20 * math.log10(min(up, 1.0 / down)),
-            "phase_margin_deg": math.degrees(ph)}
+    return loop_margins(lambda k: stable(Phi, Gam, K, k))
 
 
 def loop_frequency_response(channel, qp, rate=500.0, n=200001, **gains):
@@ -108,7 +102,7 @@ def loop_frequency_response(channel, qp, rate=500.0, n=200001, **gains):
 def table(rate=500.0):
     """Markdown: SE3Control's margins per channel on rotorpy's crazyflie and hummingbird."""
     from .flights import vehicle_params
-    rows = [f"| vehicle (motor lag) | channel | gain x down .. x up (dB) | phase margin |",
+    rows = ["| vehicle (motor lag) | channel | gain x down .. x up (dB) | phase margin |",
             "|---|---|---|---|"]
     for v in ("crazyflie", "hummingbird"):
         qp = vehicle_params(v)

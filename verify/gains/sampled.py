@@ -312,23 +312,27 @@ def channel_gains(which, value):
     return g
 
 
+def loop_margins(stable_at):
+    """The margins of one broken loop, given stable_at(k): whether the closed loop is stable
+    with the real or complex factor k in the broken channel (k = 1: the nominal loop, assumed
+    stable). Gain margins (upper: the smallest k > 1, lower: the largest k < 1 that
+    destabilize; MARGIN_MAX_GAIN and 1 / MARGIN_MAX_GAIN when none is found up to them), and the
+    phase margin (the smallest phase lag phi in (0, 180] deg, k = e^{-j phi}, that
+    destabilizes; 180: none)."""
+    up = _bisect(stable_at, 1.0, MARGIN_MAX_GAIN, geometric=True)
+    # downward: stable at k=1, search toward 0 (k = 1/x with x up to MARGIN_MAX_GAIN)
+    down = 1.0 / _bisect(lambda x: stable_at(1.0 / x), 1.0, MARGIN_MAX_GAIN, geometric=True)
+    ph = _bisect(lambda p: stable_at(complex(np.exp(-1j * p))), 0.0, math.pi)
+    return {"gain_up": up, "gain_down": down,
+            "gain_margin_db": 20 * math.log10(min(up, 1.0 / down)),
+            "phase_margin_deg": math.degrees(ph)}
+
+
 def margins(disc, channels=CHANNELS + ("all",)):
-    """Gain margins (upper: the smallest k > 1, lower: the largest k < 1 that destabilize;
-    MARGIN_MAX_GAIN / 0 when none is found up to them), and the phase margin (the smallest
-    phase lag phi in (0, 180] deg that destabilizes; 180: none), per channel and for all
-    channels at once. Only meaningful for a stable nominal loop."""
-    out = {}
-    for ch in channels:
-        st = lambda k: disc.stable(channel_gains(ch, k))  # noqa: E731
-        up = _bisect(st, 1.0, MARGIN_MAX_GAIN, geometric=True)
-        # downward: stable at k=1, search toward 0 (k = 1/x with x up to MARGIN_MAX_GAIN)
-        down = 1.0 / _bisect(lambda x: st(1.0 / x), 1.0, MARGIN_MAX_GAIN, geometric=True)
-        ph = _bisect(lambda p: disc.stable(channel_gains(ch, complex(np.exp(-1j * p)))), 0.0,
-                     math.pi)
-        out[ch] = {"gain_up": up, "gain_down": down,
-                   "gain_margin_db": 20 * math.log10(min(up, 1.0 / down)),
-                   "phase_margin_deg": math.degrees(ph)}
-    return out
+    """loop_margins per channel (the loop broken at that command, the other three closed) and
+    for all channels at once. Only meaningful for a stable nominal loop."""
+    return {ch: loop_margins(lambda k, ch=ch: disc.stable(channel_gains(ch, k)))
+            for ch in channels}
 
 
 def delay_margin(B, model, null_basis, n_weak=0, max_delay=None):

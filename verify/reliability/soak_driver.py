@@ -150,13 +150,14 @@ def scenario(cfg, kind="short"):
                   # dt_spike: a 30 ms stall of the loop, then 10 ms of corrupt dt values
                   "dt_spike": (0.01, 0.03)}
     from vtolgen.derive.units import flight_unit
+    unit = float(flight_unit(cfg))
     sc = {"kind": kind, "params": rt_params(cfg),
           "plant": [float(cfg.plant["eps_M"]), float(cfg.plant["lever_arm"]),
                     1.0 if cfg.plant["coupling"] else 0.0],
           "waypoint0": [0.0, 0.0, -2.0], "wind0": F0, "moves": [], "winds": [], "circles": [],
           "faults": []}
-    if flight_unit(cfg) != 1.0:       # the length-unit extension (load_soak_config)
-        sc["length_unit"] = float(flight_unit(cfg))
+    if unit != 1.0:       # the length-unit extension (load_soak_config)
+        sc["length_unit"] = unit
     if kind == "short":
         # Faults in a settled flight, so that "back below the pre-fault level" means
         # something: the estimates start at their true values (a warm start, as from estimates

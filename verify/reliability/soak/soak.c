@@ -228,6 +228,8 @@ static int run_closed_loop(const soak_scenario *sc, const options *opt)
   static const double bad_dt[6] = {10.0, 0.0, -1.0, NAN, INFINITY, 1e-9};
   vtolgen_rt_params prm;
   static vtolgen_rt ctl, twin_b, twin_c, shadow; /* static: the objects hold work buffers */
+  vtolgen_rt *const objs[4] = {&ctl, &shadow, &twin_b, &twin_c}; /* the twins with --twin */
+  const int n_objs = opt->twin ? 4 : 2;
   soak_plant P;
   soak_state x, xs; /* the flight, and its shadow: the same flight without the faults */
   double T_shadow, u_shadow[3], dev, worst_dev = 0.0;
@@ -248,22 +250,20 @@ static int run_closed_loop(const soak_scenario *sc, const options *opt)
   int i, f, st;
 
   memset(status_count, 0, sizeof status_count);
-  {
-    vtolgen_rt *const objs[4] = {&ctl, &shadow, &twin_b, &twin_c};
-    if (!init_all(sc, &prm, objs, opt->twin ? 4 : 2)) return 2;
-  }
+  if (!init_all(sc, &prm, objs, n_objs)) return 2;
   if (sc->has_estimates0) { /* warm start (SI), e.g. estimates persisted from a previous flight */
-    vtolgen_rt *const objs[4] = {&ctl, &shadow, &twin_b, &twin_c};
     vtolgen_estimates e0;
     vtolgen_real a[VTOLGEN_ESTIMATES_SIZE];
     for (i = 0; i < VTOLGEN_ESTIMATES_SIZE; ++i) a[i] = (vtolgen_real)sc->estimates0[i];
     memcpy(&e0, a, sizeof a);
-    for (i = 0; i < (opt->twin ? 4 : 2); ++i) {
+    for (i = 0; i < n_objs; ++i) {
       st = (int)(sc->has_length_unit
                      ? vtolgen_units_set_estimates(objs[i], (vtolgen_real)sc->length_unit, &e0)
                      : vtolgen_rt_set_estimates(objs[i], &e0));
       if (st != VTOLGEN_RT_OK) {
-        fprintf(stderr, "soak: vtolgen_rt_set_estimates rejected estimates0\n");
+        fprintf(stderr, "soak: %s rejected estimates0: %s\n",
+                sc->has_length_unit ? "vtolgen_units_set_estimates" : "vtolgen_rt_set_estimates",
+                vtolgen_rt_status_name((vtolgen_rt_status)st));
         return 2;
       }
     }
