@@ -27,18 +27,19 @@ import numpy as np
 
 from vtolgen.verify.gains.sampled import MARGIN_MAX_GAIN, STABLE_TOL, _hold, loop_margins
 
-G = 9.81
+G = 9.81              # m/s^2, rotorpy's Multirotor
 CHANNELS = ("thrust", "roll", "pitch", "yaw")
 
 
-def channel_model(channel, qp, kp_pos=None, kd_pos=None):
+def channel_model(channel, qp, ctl=None):
     """(A, B, K) of one channel: x' = A x + B u, the controller u = -K x (state feedback on the
-    sampled state), the last state the lagged actuator. Gains: rotorpy's SE3Control defaults
-    (kp_pos (6.5, 6.5, 15), kd_pos (4, 4, 9), the vehicle's kp_att, kd_att), or the position
-    gains given (3 entries each)."""
-    kp = np.array([6.5, 6.5, 15.0]) if kp_pos is None else np.asarray(kp_pos, float)
-    kd = np.array([4.0, 4.0, 9.0]) if kd_pos is None else np.asarray(kd_pos, float)
-    ka, kw = float(qp.get("kp_att", 310)), float(qp.get("kd_att", 57.0))
+    sampled state), the last state the lagged actuator. The gains are those of `ctl`, an
+    SE3Control (default: rotorpy's SE3Control(qp) as it ships; e.g. flights.matched_se3)."""
+    if ctl is None:
+        from rotorpy.controllers.quadrotor_control import SE3Control
+        ctl = SE3Control(qp)
+    kp, kd = np.asarray(ctl.kp_pos, float), np.asarray(ctl.kd_pos, float)
+    ka, kw, gc = float(ctl.kp_att), float(ctl.kd_att), float(ctl.g)   # gc: the controller's g
     tau, m = float(qp["tau_m"]), float(qp["mass"])
     if channel in ("roll", "pitch"):
         axis = 1 if channel == "roll" else 0                # roll tilts toward y, pitch toward x
@@ -48,7 +49,7 @@ def channel_model(channel, qp, kp_pos=None, kd_pos=None):
         A[0, 1], A[1, 2], A[2, 3], A[3, 4], A[4, 4] = 1.0, s * G, 1.0, 1.0 / I, -1.0 / tau
         B = np.array([[0.0], [0.0], [0.0], [0.0], [1.0 / tau]])
         # M_c = I (-ka (theta - s (-kp p - kd v) / g) - kw w)
-        K = I * np.array([[ka * s * kp[axis] / G, ka * s * kd[axis] / G, ka, kw, 0.0]])
+        K = I * np.array([[ka * s * kp[axis] / gc, ka * s * kd[axis] / gc, ka, kw, 0.0]])
         return A, B, K
     if channel == "thrust":
         A = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0 / m], [0.0, 0.0, -1.0 / tau]])
@@ -77,20 +78,20 @@ def stable(Phi, Gam, K, k=1.0):
     return float(np.max(np.abs(np.linalg.eigvals(Phi - k * (Gam @ K))))) < 1.0 - STABLE_TOL
 
 
-def margins(channel, qp, rate=500.0, **gains):
+def margins(channel, qp, rate=500.0, ctl=None):
     """The margins of one channel (verify/gains/sampled.py loop_margins: gain up and down,
     gain margin in dB, phase margin in degrees)."""
-    A, B, K = channel_model(channel, qp, **gains)
+    A, B, K = channel_model(channel, qp, ctl)
     Phi, Gam = discrete(A, B, rate)
     if not stable(Phi, Gam, K):
         raise ValueError(f"{channel}: the nominal sampled loop is unstable (no margins)")
     return loop_margins(lambda k: stable(Phi, Gam, K, k))
 
 
-def loop_frequency_response(channel, qp, rate=500.0, n=200001, **gains):
+def loop_frequency_response(channel, qp, rate=500.0, n=200001, ctl=None):
     """The broken loop L(e^{j w dt}) = K (zI - Phi)^-1 Gam on w in (0, pi / dt): the Nyquist
     view of the same margins (an independent check of the bisection)."""
-    A, B, K = channel_model(channel, qp, **gains)
+    A, B, K = channel_model(channel, qp, ctl)
     Phi, Gam = discrete(A, B, rate)
     w = np.geomspace(1e-3, math.pi * rate, n)[:-1]          # below the Nyquist frequency
     z = np.exp(1j * w / rate)
