@@ -266,11 +266,14 @@ def test_floor_of_finds_where_an_error_stays_low():
 
 
 def test_report_refuses_an_option_it_would_ignore(capsys):
-    """report: --vehicle without --floor or --length-unit, or both of those, exit 2 before
-    anything flies."""
+    """report: --vehicle without --floor, --length-unit or --margins, or two of those, exit 2
+    before anything flies."""
     from vtolgen.integrations.rotorpy import report as R
-    for argv, msg in ((["--vehicle", "crazyflie"], "--vehicle: only with --length-unit or --floor"),
-                      (["--floor", "--length-unit", "0.3"], "--floor and --length-unit: one at a time")):
+    one = "--floor, --length-unit and --margins: one at a time"
+    for argv, msg in ((["--vehicle", "crazyflie"],
+                       "--vehicle: only with --length-unit, --floor or --margins"),
+                      (["--floor", "--length-unit", "0.3"], one), (["--floor", "--margins"], one),
+                      (["--margins", "--length-unit", "0.3"], one)):
         with pytest.raises(SystemExit) as ex:
             R.main(argv)
         assert ex.value.code == 2 and msg in capsys.readouterr().err
@@ -447,3 +450,44 @@ def test_se3_margins_shrink_with_the_motor_lag():
         S.margins("roll", dict(qp, tau_m=0.5))
     with pytest.raises(ValueError, match="rate: expected a finite rate > 0"):
         S.margins("roll", qp, rate=0.0)
+
+
+def test_se3_at_margins_keeps_the_presets_limits_as_a_local_best():
+    """se3_margins.at_margins (a coarse grid here, the search as flown otherwise): on the
+    Crazyflie, whose shipped SE3Control breaks the tuner's 30 deg (14.4), the re-chosen gains
+    keep x2 / 30 deg / damping 0.3 in every channel, none is above its shipped value, the thrust
+    channel is the shipped one, and no 2 % move of one gain within those bounds keeps the
+    limits with a faster slowest mode. The Hummingbird's shipped SE3Control keeps them; limits
+    no gain can keep are refused by name."""
+    from rotorpy.controllers.quadrotor_control import SE3Control
+    from vtolgen.integrations.rotorpy import se3_margins as S
+    qp = F.vehicle_params("crazyflie")
+    ship = SE3Control(qp)
+    assert not S.meets(qp, ship) and S.meets(F.vehicle_params("hummingbird"), None)
+    c = S.at_margins(qp, n=5, starts=2)
+    assert S.meets(qp, c)
+    m = S.margins("roll", qp, ctl=c)
+    assert m["phase_margin_deg"] >= 30.0 and m["gain_up"] >= 2.0 and m["gain_down"] <= 0.5
+    assert c.kp_pos[2] == ship.kp_pos[2] and c.kd_pos[2] == ship.kd_pos[2]
+    free = [("kp_pos", 0), ("kd_pos", 0), ("kp_att", None), ("kd_att", None)]
+    assert [n for n, _ in free] == [n for n, _, _ in S.FREE]
+    value = lambda ctl, n, i: float(getattr(ctl, n) if i is None else getattr(ctl, n)[i])
+    assert all(value(c, n, i) <= value(ship, n, i) * (1 + 1e-12) for n, i in free)
+    sigma = S.modes(qp, ctl=c, channels=S.ATTITUDE)[0]
+    for n, i in free:
+        for f in (1.02, 1 / 1.02):
+            d = SE3Control(qp)
+            for k, j in free:
+                v = value(c, k, j) * (f if (k, j) == (n, i) else 1.0)
+                if j is None:
+                    setattr(d, k, v)
+                else:
+                    a = np.array(getattr(d, k), float)
+                    a[:2] = v
+                    setattr(d, k, a)
+            if value(d, n, i) > value(ship, n, i) * (1 + 1e-12):
+                continue                        # outside the search's bounds
+            faster = S.modes(qp, ctl=d, channels=S.ATTITUDE)[0] > sigma * (1 + 1e-9)
+            assert not (faster and S.meets(qp, d)), (n, f)
+    with pytest.raises(ValueError, match="the shipped thrust channel breaks margins x2 / 89 deg"):
+        S.at_margins(qp, min_phase_margin_deg=89.0, n=3, starts=1)

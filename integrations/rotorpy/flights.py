@@ -14,7 +14,9 @@ Controllers: vtolgen (the paper's controller, C runtime), vtolgen-drag (the same
 feedforward extension of controller.py, D from rotorpy's rotor drag coefficients:
 rotor_drag), vtolgen-drag-model (the drag extension in the design model, same D, its own
 generated build: docs/drag-extension.md), se3 (rotorpy's SE3Control with its shipped gains),
-se3-matched (SE3Control with the config's position stiffness: matched_se3).
+se3-matched (SE3Control with the config's position stiffness: matched_se3), se3-margins
+(SE3Control made to keep the tuner's margins, x2 / 30 deg, and damping 0.3 as the presets do:
+se3_margins.at_margins; on the Crazyflie the shipped gains keep only 14.4 deg).
 Metrics: the position error at 10 s and at the end, the time after which it stays below 1 cm,
 and the samples after the first second whose commanded rotor speeds leave the vehicle's range
 (rotor_speed_min .. rotor_speed_max): a saturated command.
@@ -129,8 +131,11 @@ def make_controller(kind, qp, cfg, length_unit=None):
         return SE3Control(qp)
     if kind == "se3-matched":
         return matched_se3(qp, cfg)
+    if kind == "se3-margins":
+        from .se3_margins import at_margins
+        return at_margins(qp)
     raise ValueError(f"unknown controller {kind!r} (vtolgen, vtolgen-drag, vtolgen-drag-model, "
-                     f"se3 or se3-matched)")
+                     f"se3, se3-matched or se3-margins)")
 
 
 def fly(vehicle, scen, kind, cfg, duration=30.0, rate=500.0, length_unit=None):

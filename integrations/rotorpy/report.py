@@ -15,6 +15,7 @@ rotorpy markers) and docs/img/.
     python -m vtolgen.integrations.rotorpy.report --floor [--vehicle V] [--out out/rotorpy]
     python -m vtolgen.integrations.rotorpy.report --length-unit C [--vehicle V]
         [--max-thrust N] [--min-gain-margin K] [--min-phase-margin DEG]
+    python -m vtolgen.integrations.rotorpy.report --margins [--vehicle V] [--out out/rotorpy]
 
 --floor flies a vehicle's far start (the Hummingbird's by default) on until the errors stop
 decaying, and writes when each stays below 1e-15 m, where it sits then, and where it sits in
@@ -22,6 +23,10 @@ the last 10 s of the flight (floor-VEHICLE.md): the floors the 30 s numbers of t
 compare (docs/simulation.md). --length-unit measures the length-unit extension
 (derive/units.py: the saturation widths C instead of 1 m, 1 m/s): the preset re-tuned in that
 unit with the limits given, every scenario flown with it beside SE3Control (unit-VEHICLE.md).
+--margins compares at equal robustness: every scenario of a vehicle (the Crazyflie's by
+default) flown with vtolgen, the design-model drag, SE3Control as shipped and SE3Control made
+to keep the margins and damping the presets keep (se3_margins.at_margins), with those
+SE3Control gains and their margins (margins-VEHICLE.md).
 
 results.json keeps the metrics and the error series (downsampled to at most 3000 samples per
 flight); --plot-only redraws the table and the plot from it without flying again.
@@ -116,6 +121,60 @@ def fly_all(work, jobs, downsample=True):
 def run_floor(vehicle, jobs):
     work = [(vehicle, "far-start", kind, t) for kind, t in FLOOR_FLIGHTS[vehicle]]
     return fly_all(work, jobs, downsample=False)
+
+
+# --margins: the controllers flown in every scenario (the circle also with the feedforward)
+MARGINS_FLIGHTS = ("vtolgen", "vtolgen-drag-model", "se3", "se3-margins")
+
+
+def run_margins(vehicle, duration, jobs):
+    work = [(vehicle, s, k, duration) for s in F.SCENARIOS for k in MARGINS_FLIGHTS]
+    work.append((vehicle, "circle-drag", "vtolgen-drag", duration))
+    return fly_all(work, jobs)
+
+
+def margins_table(vehicle, results, duration, tuned=None):
+    """Markdown: SE3Control's gains and margins as shipped and at the presets' limits (`tuned`,
+    default se3_margins.at_margins: the gains the se3-margins flights flew), then one row per
+    scenario with every controller of MARGINS_FLIGHTS."""
+    from . import se3_margins as M
+    from rotorpy.controllers.quadrotor_control import SE3Control
+    qp = F.vehicle_params(vehicle)
+    head = [f"{vehicle} ({1e3 * qp['tau_m']:.0f} ms motors), SE3Control's roll/pitch/yaw "
+            f"gains and the worst margins and damping of its sampled loop (se3_margins):", "",
+            "| SE3Control | kp_pos, kd_pos (x, y) | kp_att, kd_att | gain x down .. x up | "
+            "phase margin | smallest damping ratio | slowest decay rate |",
+            "|---|---|---|---|---|---|---|"]
+    tuned = M.at_margins(qp) if tuned is None else tuned
+    for name, ctl in (("shipped", SE3Control(qp)), ("at the presets' limits (se3-margins)",
+                                                    tuned)):
+        m = [M.margins(ch, qp, ctl=ctl) for ch in M.CHANNELS]
+        sigma, zeta = M.modes(qp, ctl=ctl)
+        head.append(f"| {name} | {float(ctl.kp_pos[0]):.4g}, {float(ctl.kd_pos[0]):.4g} | "
+                    f"{float(ctl.kp_att):.4g}, {float(ctl.kd_att):.4g} | "
+                    f"x{max(x['gain_down'] for x in m):.3g} .. x{min(x['gain_up'] for x in m):.3g}"
+                    f" | {min(x['phase_margin_deg'] for x in m):.1f} deg | {zeta:.3f} | "
+                    f"{sigma:.3g} 1/s |")
+    by = {(r["scenario"], r["controller"]): r["metrics"] for r in results}
+    kinds = ("vtolgen", "vtolgen-drag", "vtolgen-drag-model", "se3", "se3-margins")
+    lines = head + ["", "| scenario | vtolgen (paper's law): error at 10 s / at %g s / below 1 cm "
+                    "after | + drag feedforward | + drag in the design model | SE3Control as "
+                    "shipped | SE3Control at the presets' limits | saturated samples after 1 s "
+                    "|" % duration, "|---|---|---|---|---|---|---|"]
+    for sc in F.SCENARIOS:
+        cells, sat = [], []
+        for k in kinds:
+            m = by.get((sc, k))
+            if m is None:
+                ff = k == "vtolgen-drag" and sc != "circle-drag"
+                cells.append("= vtolgen (r' = 0)" if ff else "not flown")
+                sat.append("=" if ff else "—")
+                continue
+            t1 = "—" if m["time_to_1cm_s"] is None else f"{m['time_to_1cm_s']:.1f} s"
+            cells.append(f"{_mm(m['err_10s_m'])} / {_mm(m['err_final_m'])} / {t1}")
+            sat.append(str(m["saturated_samples_after_1s"]))
+        lines.append(f"| {LABEL[sc]} | {' | '.join(cells)} | {' / '.join(sat)} |")
+    return "\n".join(lines)
 
 
 def run_all(duration, jobs):
@@ -276,16 +335,22 @@ def main(argv=None):
                    help="instead: the length-unit extension (saturation widths C m, C m/s; "
                         "derive/units.py): --vehicle's preset re-tuned in that unit, every "
                         "scenario flown with it beside SE3Control; writes unit-VEHICLE.md")
+    p.add_argument("--margins", action="store_true",
+                   help="instead: every scenario of --vehicle with SE3Control also made to "
+                        "keep the presets' margins and damping (x2 / 30 deg / 0.3), beside "
+                        "vtolgen and SE3Control as shipped; writes margins-VEHICLE.md (about "
+                        "6 minutes)")
     p.add_argument("--vehicle", choices=VEHICLES,
-                   help="with --length-unit (default crazyflie) or --floor (default hummingbird)")
+                   help="with --length-unit or --margins (default crazyflie) or --floor "
+                        "(default hummingbird)")
     add_limit_options(p, "with --length-unit")
     a = p.parse_args(argv)
     if not (a.duration > 1 and a.jobs >= 1):
         p.error("--duration must be > 1 s and --jobs >= 1")
-    if a.floor and a.length_unit is not None:
-        p.error("--floor and --length-unit: one at a time")
-    if a.vehicle is not None and a.length_unit is None and not a.floor:
-        p.error("--vehicle: only with --length-unit or --floor")
+    if a.floor + (a.length_unit is not None) + a.margins > 1:
+        p.error("--floor, --length-unit and --margins: one at a time")
+    if a.vehicle is not None and a.length_unit is None and not (a.floor or a.margins):
+        p.error("--vehicle: only with --length-unit, --floor or --margins")
     vehicle = a.vehicle or ("hummingbird" if a.floor else "crazyflie")
     out = Path(a.out)
     if a.length_unit is not None:
@@ -306,6 +371,11 @@ def main(argv=None):
         print(md)
         return 0
     out.mkdir(parents=True, exist_ok=True)
+    if a.margins:
+        md = margins_table(vehicle, run_margins(vehicle, a.duration, a.jobs), a.duration)
+        (out / f"margins-{vehicle}.md").write_text(md + "\n")
+        print(md)
+        return 0
     if a.floor:
         md = floor_table(run_floor(vehicle, a.jobs))
         (out / f"floor-{vehicle}.md").write_text(md + "\n")

@@ -19,13 +19,20 @@ The rotor lag is rotorpy's first-order rotor speed lag (tau_m); linearized at th
 rotor thrust and so every wrench channel follow their commands with the same time constant.
 Aerodynamic drag is left out, as in vtolgen's analysis.
 
+at_margins gives the comparison at equal robustness: SE3Control with its attitude gains
+(kp_att, kd_att, shared by roll, pitch and yaw) re-chosen as `vtolgen gains` chooses vtolgen's,
+the slowest decay rate of the sampled loop maximized subject to the tuner's limits (the gain
+and phase margins and the smallest damping ratio of verify/gains/tuning.Limits, the preset's
+x2 / 30 deg / 0.3), its position gains as shipped.
+
     python -m vtolgen.integrations.rotorpy.se3_margins     # both vehicles, 500 Hz
 """
+import dataclasses
 import math
 
 import numpy as np
 
-from vtolgen.verify.gains.sampled import MARGIN_MAX_GAIN, STABLE_TOL, _hold, loop_margins
+from vtolgen.verify.gains.sampled import MARGIN_MAX_GAIN, STABLE_TOL, _hold, loop_margins, s_plane
 
 G = 9.81              # m/s^2, rotorpy's Multirotor
 CHANNELS = ("thrust", "roll", "pitch", "yaw")
@@ -98,6 +105,123 @@ def loop_frequency_response(channel, qp, rate=500.0, n=200001, ctl=None):
     M = z[:, None, None] * np.eye(Phi.shape[0]) - Phi        # one (zI - Phi) per frequency
     X = np.linalg.solve(M, np.broadcast_to(Gam.astype(complex), (len(z),) + Gam.shape))
     return w, (K @ X)[:, 0, 0]
+
+
+def modes(qp, rate=500.0, ctl=None, channels=CHANNELS):
+    """(sigma, zeta): the slowest decay rate (1/s) and the smallest damping ratio over the
+    nominal sampled loop's modes in `channels` (default every one; continuous equivalents s = ln(z) / dt, as
+    verify/gains/tuning.py measures vtolgen's; a real mode has damping 1)."""
+    s = []
+    for ch in channels:
+        A, B, K = channel_model(ch, qp, ctl)
+        Phi, Gam = discrete(A, B, rate)
+        s.append(s_plane(np.linalg.eigvals(Phi - Gam @ K), 1.0 / rate))
+    s = np.concatenate(s)
+    s = s[np.isfinite(s)]
+    return float(np.min(-s.real)), float(np.min(-s.real / np.abs(s)))
+
+
+def _limits(min_gain_margin, min_phase_margin_deg, min_damping):
+    """The tuner's limits (verify/gains/tuning.Limits defaults) where a value is not given."""
+    from vtolgen.verify.gains.tuning import Limits
+    d = {f.name: f.default for f in dataclasses.fields(Limits)}
+    return tuple(d[k] if v is None else float(v) for k, v in (
+        ("min_gain_margin", min_gain_margin), ("min_phase_margin_deg", min_phase_margin_deg),
+        ("min_damping", min_damping)))
+
+
+def meets(qp, ctl, rate=500.0, min_gain_margin=None, min_phase_margin_deg=None,
+          min_damping=None, channels=CHANNELS):
+    """Whether SE3Control `ctl` keeps the tuner's limits in `channels` (default every one;
+    limits not given: the tuner's defaults): the nominal loop
+    stable, the gain margins (up and down) at least min_gain_margin, the phase margins at least
+    min_phase_margin_deg, every mode's damping ratio at least min_damping."""
+    k, ph, zeta = _limits(min_gain_margin, min_phase_margin_deg, min_damping)
+    try:
+        m = [margins(ch, qp, rate, ctl) for ch in channels]
+    except ValueError:                       # the nominal loop unstable
+        return False
+    return all(x["gain_up"] >= k and x["gain_down"] <= 1.0 / k and
+               x["phase_margin_deg"] >= ph for x in m) and \
+        modes(qp, rate, ctl, channels)[1] >= zeta
+
+
+# at_margins' free gains, shared by the roll, pitch and yaw channels (the thrust channel is
+# independent of them at hover and keeps its shipped gains): (name, indices or None for a
+# scalar, grid range as factors of the shipped value, at most the shipped value)
+FREE = (("kp_pos", (0, 1), (0.01, 1.0)), ("kd_pos", (0, 1), (0.01, 1.0)),
+        ("kp_att", None, (1e-3, 1.0)), ("kd_att", None, (1e-3, 1.0)))
+ATTITUDE = ("roll", "pitch", "yaw")
+
+
+def at_margins(qp, rate=500.0, min_gain_margin=None, min_phase_margin_deg=None,
+               min_damping=None, n=13, starts=8):
+    """rotorpy's SE3Control(qp) made to keep the tuner's limits (meets; defaults those of
+    `vtolgen gains`, the presets' x2 / 30 deg / 0.3) the way the tuner chooses vtolgen's
+    gains: its horizontal position gains (kp_pos, kd_pos in x and y) and attitude gains
+    (kp_att, kd_att), none above its shipped value, with the largest slowest decay rate of
+    the roll, pitch and yaw channels' modes among those that keep the limits. Search: a
+    logarithmic grid of n points per gain (FREE's ranges), then compass steps in the
+    logarithms down to 0.1 % from each of the `starts` fastest grid points that keep the
+    limits; the best end. The thrust channel keeps its shipped gains. Raises ValueError when
+    the thrust channel or every grid point breaks the limits."""
+    import itertools
+    from rotorpy.controllers.quadrotor_control import SE3Control
+    lim = _limits(min_gain_margin, min_phase_margin_deg, min_damping)
+    ctl = SE3Control(qp)
+    ctl.kp_pos, ctl.kd_pos = np.array(ctl.kp_pos, float), np.array(ctl.kd_pos, float)
+    if not meets(qp, ctl, rate, *lim, channels=("thrust",)):
+        raise ValueError(f"the shipped thrust channel breaks margins x{lim[0]:g} / "
+                         f"{lim[1]:g} deg or damping {lim[2]:g}")
+    base = [np.array(getattr(ctl, name), float) for name, _, _ in FREE]
+
+    def with_gains(logs):
+        for (name, idx, _), b, l in zip(FREE, base, logs):
+            if idx is None:
+                setattr(ctl, name, float(b) * math.exp(l))
+            else:
+                v = np.array(getattr(ctl, name), float)
+                v[list(idx)] = b[list(idx)] * math.exp(l)
+                setattr(ctl, name, v)
+        return ctl
+
+    his = [math.log(hi) for _, _, (_, hi) in FREE]
+
+    def score(logs):                 # (keeps the limits, sigma): compared lexicographically
+        if any(l > h + 1e-12 for l, h in zip(logs, his)):
+            return (False, -math.inf)        # above the shipped value
+        c = with_gains(logs)
+        sigma = modes(qp, rate, c, ATTITUDE)[0]
+        return (sigma > 0 and meets(qp, c, rate, *lim, channels=ATTITUDE), sigma)
+
+    axes = [np.linspace(math.log(lo), math.log(hi), n) for _, _, (lo, hi) in FREE]
+    grid = list(itertools.product(*axes))
+    sig = np.array([modes(qp, rate, with_gains(g), ATTITUDE)[0] for g in grid])
+    firsts = []
+    for i in np.argsort(-sig, kind="stable"):    # the fastest first
+        if sig[i] <= 0 or len(firsts) == starts:
+            break
+        if meets(qp, with_gains(grid[i]), rate, *lim, channels=ATTITUDE):
+            firsts.append((list(grid[i]), (True, float(sig[i]))))
+    if not firsts:
+        raise ValueError(f"no grid point keeps margins x{lim[0]:g} / {lim[1]:g} deg and "
+                         f"damping {lim[2]:g}")
+    ends = []
+    for logs, sc in firsts:
+        step = min(float(a[1] - a[0]) for a in axes) / 2
+        while step > 1e-3:
+            moved = False
+            for j in range(len(FREE)):
+                for d in (step, -step):
+                    cand_logs = list(logs)
+                    cand_logs[j] += d
+                    cand = score(cand_logs)
+                    if cand > sc:
+                        logs, sc, moved = cand_logs, cand, True
+            if not moved:
+                step /= 2
+        ends.append((sc, logs))
+    return with_gains(max(ends, key=lambda e: e[0])[1])
 
 
 def table(rate=500.0):
