@@ -491,3 +491,19 @@ def test_se3_at_margins_keeps_the_presets_limits_as_a_local_best():
             assert not (faster and S.meets(qp, d)), (n, f)
     with pytest.raises(ValueError, match="the shipped thrust channel breaks margins x2 / 89 deg"):
         S.at_margins(qp, min_phase_margin_deg=89.0, n=3, starts=1)
+    # report --margins' table: both SE3Control rows with their own margins, every scenario
+    from vtolgen.integrations.rotorpy import report as R
+    res = [{"vehicle": v, "scenario": s, "controller": k, "exit": "done",
+            "metrics": {"err_10s_m": 0.2, "err_final_m": 11.7 if k == "se3-margins" else 2e-13,
+                        "time_to_1cm_s": None, "saturated_samples_after_1s": 0,
+                        "completed": True, "t_end": 30.0}}
+           for v, s, k, _ in R.margins_jobs("crazyflie", 30.0)]
+    lines = R.margins_table("crazyflie", res, 30.0, tuned=c).splitlines()
+    ship_row = next(x for x in lines if x.startswith("| shipped |"))
+    assert "| 6.5, 4 | 310, 57 |" in ship_row and "| 14.4 deg |" in ship_row
+    tuned_row = next(x for x in lines if x.startswith("| at the presets' limits"))
+    pm = min(S.margins(ch, qp, ctl=c)["phase_margin_deg"] for ch in S.CHANNELS)
+    assert f"| {pm:.1f} deg |" in tuned_row and pm >= 30.0
+    rows = [x for x in lines if x.startswith("| ") and R.LABEL["far-start"] in x]
+    assert len(rows) == 1 and rows[0].count("20 cm / 2e-13 m / —") == 3
+    assert "20 cm / 11.7 m / —" in rows[0] and rows[0].endswith("| 0 / = / 0 / 0 / 0 |")

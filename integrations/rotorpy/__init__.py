@@ -18,8 +18,10 @@ vehicle.py     DisturbedMultirotor (rotorpy's Multirotor plus a constant force a
                centre of mass), the allocation from rotorpy's rotor geometry
 flights.py     the comparison flights (hover with force and lever torque, circle with drag,
                far start) for vtolgen and rotorpy's SE3Control, and their metrics
-report.py      `make sim`'s comparison table and plot (docs/simulation.md), the floors (--floor)
+report.py      `make sim`'s comparison table and plot (docs/simulation.md), the floors (--floor),
+               the comparison at equal robustness (--margins)
 se3_margins.py SE3Control's gain and phase margins as it flies (linear, at hover, rotor lag,
-               ZOH), in the sense in which `vtolgen gains` reports vtolgen's
+               ZOH), in the sense in which `vtolgen gains` reports vtolgen's, and SE3Control
+               made to keep the tuner's margins (at_margins)
 """
 from .controller import VtolgenController  # noqa: F401

@@ -127,10 +127,13 @@ def run_floor(vehicle, jobs):
 MARGINS_FLIGHTS = ("vtolgen", "vtolgen-drag-model", "se3", "se3-margins")
 
 
-def run_margins(vehicle, duration, jobs):
+def margins_jobs(vehicle, duration):
     work = [(vehicle, s, k, duration) for s in F.SCENARIOS for k in MARGINS_FLIGHTS]
-    work.append((vehicle, "circle-drag", "vtolgen-drag", duration))
-    return fly_all(work, jobs)
+    return work + [(vehicle, "circle-drag", "vtolgen-drag", duration)]
+
+
+def run_margins(vehicle, duration, jobs):
+    return fly_all(margins_jobs(vehicle, duration), jobs)
 
 
 def margins_table(vehicle, results, duration, tuned=None):
@@ -245,6 +248,8 @@ def _mm(x):
         return "—"
     if x < 1e-4:
         return f"{x:.2g} m"
+    if x >= 1.0:
+        return f"{x:.3g} m"
     return f"{1e3 * x:.3g} mm" if x < 0.1 else f"{100 * x:.3g} cm"
 
 
