@@ -273,7 +273,12 @@ def test_report_refuses_an_option_it_would_ignore(capsys):
     for argv, msg in ((["--vehicle", "crazyflie"],
                        "--vehicle: only with --length-unit, --floor or --margins"),
                       (["--floor", "--length-unit", "0.3"], one), (["--floor", "--margins"], one),
-                      (["--margins", "--length-unit", "0.3"], one)):
+                      (["--margins", "--length-unit", "0.3"], one),
+                      (["--rotor-noise", "1e-8"], "--rotor-noise: only with --floor"),
+                      (["--floor", "--rotor-noise", "-1"],
+                       "--rotor-noise: expected a finite standard deviation > 0 rad/s, got -1"),
+                      (["--floor", "--rotor-noise", "nan"],
+                       "--rotor-noise: expected a finite standard deviation > 0 rad/s, got nan")):
         with pytest.raises(SystemExit) as ex:
             R.main(argv)
         assert ex.value.code == 2 and msg in capsys.readouterr().err
@@ -507,3 +512,27 @@ def test_se3_at_margins_keeps_the_presets_limits_as_a_local_best():
     rows = [x for x in lines if x.startswith("| ") and R.LABEL["far-start"] in x]
     assert len(rows) == 1 and rows[0].count("20 cm / 2e-13 m / —") == 3
     assert "20 cm / 11.7 m / —" in rows[0] and rows[0].endswith("| 0 / = / 0 / 0 / 0 |")
+
+
+def test_rotor_noise_adds_the_seeded_sequence_to_the_rotor_commands():
+    """flights.RotorNoise (fly's rotor_noise): the wrapped controller's commanded rotor speeds
+    plus sigma times the seeded normal sequence, its other outputs and estimates untouched,
+    the same sequence for every controller; a bad sigma refused by name."""
+    class Fixed:
+        estimates = np.arange(9.0)
+
+        def update(self, t, state, flat):
+            return {"cmd_motor_speeds": np.full(4, 1800.0), "cmd_thrust": 0.3}
+
+    a, b = F.RotorNoise(Fixed(), 1e-8), F.RotorNoise(Fixed(), 1e-8)
+    ref = np.random.default_rng(1).standard_normal((3, 4))
+    for k in range(3):
+        out = a.update(0.002 * k, {}, {})
+        assert np.array_equal(out["cmd_motor_speeds"], 1800.0 + 1e-8 * ref[k])
+        assert out["cmd_thrust"] == 0.3
+        assert np.array_equal(b.update(0.002 * k, {}, {})["cmd_motor_speeds"],
+                              out["cmd_motor_speeds"])
+    assert np.array_equal(a.estimates, np.arange(9.0))
+    for bad in (0.0, -1.0, float("inf")):
+        with pytest.raises(ValueError, match="rotor_noise: expected a finite standard deviation"):
+            F.RotorNoise(Fixed(), bad)

@@ -17,6 +17,9 @@ generated build: docs/drag-extension.md), se3 (rotorpy's SE3Control with its shi
 se3-matched (SE3Control with the config's position stiffness: matched_se3), se3-margins
 (SE3Control made to keep the tuner's margins, x2 / 30 deg, and damping 0.3 as the presets do:
 se3_margins.at_margins; on the Crazyflie the shipped gains keep only 14.4 deg).
+rotor_noise (fly): white noise of that standard deviation (rad/s, seeded) added to every
+commanded rotor speed, the same sequence for every controller: the loop's sensitivity to an
+actuator perturbation of known size, which is what sets the floors of report --floor.
 Metrics: the position error at 10 s and at the end, the time after which it stays below 1 cm,
 and the samples after the first second whose commanded rotor speeds leave the vehicle's range
 (rotor_speed_min .. rotor_speed_max): a saturated command.
@@ -138,13 +141,38 @@ def make_controller(kind, qp, cfg, length_unit=None):
                      f"se3, se3-matched or se3-margins)")
 
 
-def fly(vehicle, scen, kind, cfg, duration=30.0, rate=500.0, length_unit=None):
-    """One flight; returns the time series and the metrics (length_unit: make_controller)."""
+class RotorNoise:
+    """A controller whose commanded rotor speeds get white noise of `sigma` rad/s added (a
+    seeded sequence, one draw per rotor and step): the actuator perturbation of fly's
+    rotor_noise."""
+
+    def __init__(self, ctl, sigma, seed=1):
+        if not (math.isfinite(sigma) and sigma > 0):
+            raise ValueError(f"rotor_noise: expected a finite standard deviation > 0 rad/s, "
+                             f"got {sigma!r}")
+        self.ctl, self.sigma, self.rng = ctl, float(sigma), np.random.default_rng(seed)
+
+    @property
+    def estimates(self):
+        return self.ctl.estimates
+
+    def update(self, t, state, flat_output):
+        out = dict(self.ctl.update(t, state, flat_output))
+        w = np.asarray(out["cmd_motor_speeds"], float)
+        out["cmd_motor_speeds"] = w + self.sigma * self.rng.standard_normal(w.shape)
+        return out
+
+
+def fly(vehicle, scen, kind, cfg, duration=30.0, rate=500.0, length_unit=None,
+        rotor_noise=None):
+    """One flight; returns the time series and the metrics (length_unit: make_controller;
+    rotor_noise: None, or the standard deviation of RotorNoise, rad/s)."""
     qp = vehicle_params(vehicle)
     traj, init, force, eps_M = scenario(scen, qp, cfg)
     veh = DisturbedMultirotor(qp, force_enu=force, eps_M=eps_M, initial_state=init,
                               control_abstraction="cmd_motor_speeds", aero=True)
     ctl = make_controller(kind, qp, cfg, length_unit)
+    ctl = ctl if rotor_noise is None else RotorNoise(ctl, rotor_noise)
     env = Environment(vehicle=veh, controller=ctl, trajectory=traj, sim_rate=rate,
                       world=None, safety_margin=0.25)
     t0 = time.perf_counter()

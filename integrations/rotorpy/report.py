@@ -12,7 +12,8 @@ rotorpy markers) and docs/img/.
 
     python -m vtolgen.integrations.rotorpy.report --out out/rotorpy [--duration 30]
         [--jobs 2] [--update-docs] [--plot-only]
-    python -m vtolgen.integrations.rotorpy.report --floor [--vehicle V] [--out out/rotorpy]
+    python -m vtolgen.integrations.rotorpy.report --floor [--vehicle V] [--rotor-noise SIGMA]
+        [--out out/rotorpy]
     python -m vtolgen.integrations.rotorpy.report --length-unit C [--vehicle V]
         [--max-thrust N] [--min-gain-margin K] [--min-phase-margin DEG]
     python -m vtolgen.integrations.rotorpy.report --margins [--vehicle V] [--out out/rotorpy]
@@ -20,7 +21,8 @@ rotorpy markers) and docs/img/.
 --floor flies a vehicle's far start (the Hummingbird's by default) on until the errors stop
 decaying, and writes when each stays below 1e-15 m, where it sits then, and where it sits in
 the last 10 s of the flight (floor-VEHICLE.md): the floors the 30 s numbers of the far start
-compare (docs/simulation.md). --length-unit measures the length-unit extension
+compare (docs/simulation.md); with --rotor-noise SIGMA the same flights with white noise
+added to the commanded rotor speeds (floor-VEHICLE-noise.md). --length-unit measures the length-unit extension
 (derive/units.py: the saturation widths C instead of 1 m, 1 m/s): the preset re-tuned in that
 unit with the limits given, every scenario flown with it beside SE3Control (unit-VEHICLE.md).
 --margins compares at equal robustness: every scenario of a vehicle (the Crazyflie's by
@@ -56,9 +58,10 @@ LABEL = {"hover-force": "hover, constant force + lever torque",
          "circle-drag": "circle 1 m, 0.2 Hz, drag", "far-start": "start 2 m away"}
 
 
-def _one(job, downsample=True):
+def _one(job, downsample=True, rotor_noise=None):
     """One flight: job = (vehicle, scenario, controller, duration) with the vehicle's preset,
-    or (..., config, length unit) for the length-unit extension (run_unit)."""
+    or (..., config, length unit) for the length-unit extension (run_unit); rotor_noise:
+    flights.fly's."""
     vehicle, scen, kind, duration, *unit = job
     try:
         os.nice(5)
@@ -66,11 +69,11 @@ def _one(job, downsample=True):
         pass
     cfg, c = unit if unit else (config_mod.load(CONFIGS / f"{vehicle}.toml"), None)
     # the tuned config of run_unit carries its width (gains.saturation_width = c)
-    r = F.fly(vehicle, scen, kind, cfg, duration=duration)
+    r = F.fly(vehicle, scen, kind, cfg, duration=duration, rotor_noise=rotor_noise)
     step = max(1, len(r["t"]) // 3000) if downsample else 1
     return {"vehicle": vehicle, "scenario": scen, "controller": kind, "exit": r["exit"],
             "length_unit": c,
-            "metrics": r["metrics"], "wall_s": r["wall_s"],
+            "metrics": r["metrics"], "wall_s": r["wall_s"], "rotor_noise": rotor_noise,
             "t": r["t"][::step].tolist(), "err": r["err"][::step].tolist()}
 
 
@@ -84,11 +87,12 @@ def jobs_of(duration):
 
 # --floor: the far start flown on until the errors stop decaying (docs/simulation.md); per
 # vehicle (controller, seconds): vtolgen with the design-model drag, SE3Control, and
-# SE3Control with the preset's position stiffness (slower, so flown longer)
+# SE3Control with the preset's position stiffness (slower, so flown longer); on the
+# Crazyflie also SE3Control made to keep the preset's margins (se3_margins.at_margins)
 FLOOR_FLIGHTS = {"hummingbird": (("vtolgen-drag-model", 45.0), ("se3", 45.0),
                                  ("se3-matched", 80.0)),
                  "crazyflie": (("vtolgen-drag-model", 60.0), ("se3", 60.0),
-                               ("se3-matched", 80.0))}
+                               ("se3-matched", 80.0), ("se3-margins", 80.0))}
 FLOOR_LEVEL = 1e-15   # m: "at the floor" = below this for the rest of the flight
 FLOOR_LAST = 10.0     # s: the end of the flight summarised whatever the level
 
@@ -110,17 +114,18 @@ def floor_table(res):
     return "\n".join(rows)
 
 
-def fly_all(work, jobs, downsample=True):
+def fly_all(work, jobs, downsample=True, rotor_noise=None):
     """The flights of `work` (see _one), in `jobs` worker processes."""
     if jobs > 1:
         with ProcessPoolExecutor(jobs) as ex:
-            return list(ex.map(_one, work, [downsample] * len(work)))
-    return [_one(w, downsample) for w in work]
+            return list(ex.map(_one, work, [downsample] * len(work),
+                               [rotor_noise] * len(work)))
+    return [_one(w, downsample, rotor_noise) for w in work]
 
 
-def run_floor(vehicle, jobs):
+def run_floor(vehicle, jobs, rotor_noise=None):
     work = [(vehicle, "far-start", kind, t) for kind, t in FLOOR_FLIGHTS[vehicle]]
-    return fly_all(work, jobs, downsample=False)
+    return fly_all(work, jobs, downsample=False, rotor_noise=rotor_noise)
 
 
 # --margins: the controllers flown in every scenario (the circle also with the feedforward)
@@ -334,12 +339,17 @@ def main(argv=None):
                    help="instead: fly --vehicle's far start on to the floating-point floor "
                         "(vtolgen with the design-model drag and SE3Control 45 s on the "
                         "Hummingbird, 60 s on the Crazyflie, SE3Control with the preset's "
-                        "position stiffness 80 s; about 4 and 6 minutes) and write "
+                        "position stiffness 80 s and on the Crazyflie at its margins 80 s; "
+                        "about 4 and 8 minutes) and write "
                         "floor-VEHICLE.md")
     p.add_argument("--length-unit", type=float, metavar="C",
                    help="instead: the length-unit extension (saturation widths C m, C m/s; "
                         "derive/units.py): --vehicle's preset re-tuned in that unit, every "
                         "scenario flown with it beside SE3Control; writes unit-VEHICLE.md")
+    p.add_argument("--rotor-noise", type=float, metavar="SIGMA",
+                   help="with --floor: white noise of SIGMA rad/s (seeded, the same for every "
+                        "controller) added to the commanded rotor speeds, the loops' "
+                        "sensitivity to a known actuator perturbation (floor-VEHICLE-noise.md)")
     p.add_argument("--margins", action="store_true",
                    help="instead: every scenario of --vehicle with SE3Control also made to "
                         "keep the presets' margins and damping (x2 / 30 deg / 0.3), beside "
@@ -356,6 +366,11 @@ def main(argv=None):
         p.error("--floor, --length-unit and --margins: one at a time")
     if a.vehicle is not None and a.length_unit is None and not (a.floor or a.margins):
         p.error("--vehicle: only with --length-unit, --floor or --margins")
+    if a.rotor_noise is not None and not a.floor:
+        p.error("--rotor-noise: only with --floor")
+    if a.rotor_noise is not None and not (np.isfinite(a.rotor_noise) and a.rotor_noise > 0):
+        p.error(f"--rotor-noise: expected a finite standard deviation > 0 rad/s, got "
+                f"{a.rotor_noise:g}")
     vehicle = a.vehicle or ("hummingbird" if a.floor else "crazyflie")
     out = Path(a.out)
     if a.length_unit is not None:
@@ -382,8 +397,12 @@ def main(argv=None):
         print(md)
         return 0
     if a.floor:
-        md = floor_table(run_floor(vehicle, a.jobs))
-        (out / f"floor-{vehicle}.md").write_text(md + "\n")
+        md = floor_table(run_floor(vehicle, a.jobs, a.rotor_noise))
+        name = f"floor-{vehicle}" + ("" if a.rotor_noise is None else "-noise")
+        if a.rotor_noise is not None:
+            md = (f"rotor speed command noise: {a.rotor_noise:g} rad/s (white, seeded)\n\n"
+                  + md)
+        (out / f"{name}.md").write_text(md + "\n")
         print(md)
         return 0
     if a.plot_only:

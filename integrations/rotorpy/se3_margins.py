@@ -19,11 +19,12 @@ The rotor lag is rotorpy's first-order rotor speed lag (tau_m); linearized at th
 rotor thrust and so every wrench channel follow their commands with the same time constant.
 Aerodynamic drag is left out, as in vtolgen's analysis.
 
-at_margins gives the comparison at equal robustness: SE3Control with its attitude gains
-(kp_att, kd_att, shared by roll, pitch and yaw) re-chosen as `vtolgen gains` chooses vtolgen's,
-the slowest decay rate of the sampled loop maximized subject to the tuner's limits (the gain
-and phase margins and the smallest damping ratio of verify/gains/tuning.Limits, the preset's
-x2 / 30 deg / 0.3), its position gains as shipped.
+at_margins gives the comparison at equal robustness: SE3Control with its x/y position gains
+and its attitude gains (kp_att, kd_att, shared by roll, pitch and yaw) re-chosen as `vtolgen
+gains` chooses vtolgen's, the slowest decay rate of the sampled loop maximized subject to the
+tuner's limits (the gain and phase margins and the smallest damping ratio of
+verify/gains/tuning.Limits, the presets' x2 / 30 deg / 0.3), none above its shipped value, the
+thrust channel as shipped.
 
     python -m vtolgen.integrations.rotorpy.se3_margins     # both vehicles, 500 Hz
 """
@@ -109,8 +110,8 @@ def loop_frequency_response(channel, qp, rate=500.0, n=200001, ctl=None):
 
 def modes(qp, rate=500.0, ctl=None, channels=CHANNELS):
     """(sigma, zeta): the slowest decay rate (1/s) and the smallest damping ratio over the
-    nominal sampled loop's modes in `channels` (default every one; continuous equivalents s = ln(z) / dt, as
-    verify/gains/tuning.py measures vtolgen's; a real mode has damping 1)."""
+    nominal sampled loop's modes in `channels` (default every one; continuous equivalents
+    s = ln(z) / dt, as verify/gains/tuning.py measures vtolgen's; a real mode has damping 1)."""
     s = []
     for ch in channels:
         A, B, K = channel_model(ch, qp, ctl)
@@ -133,9 +134,9 @@ def _limits(min_gain_margin, min_phase_margin_deg, min_damping):
 def meets(qp, ctl, rate=500.0, min_gain_margin=None, min_phase_margin_deg=None,
           min_damping=None, channels=CHANNELS):
     """Whether SE3Control `ctl` keeps the tuner's limits in `channels` (default every one;
-    limits not given: the tuner's defaults): the nominal loop
-    stable, the gain margins (up and down) at least min_gain_margin, the phase margins at least
-    min_phase_margin_deg, every mode's damping ratio at least min_damping."""
+    limits not given: the tuner's defaults): the nominal loop stable, the gain margins (up and
+    down) at least min_gain_margin, the phase margins at least min_phase_margin_deg, every
+    mode's damping ratio at least min_damping."""
     k, ph, zeta = _limits(min_gain_margin, min_phase_margin_deg, min_damping)
     try:
         m = [margins(ch, qp, rate, ctl) for ch in channels]
