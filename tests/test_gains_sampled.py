@@ -234,3 +234,32 @@ def test_circle_drag_error_is_the_linear_steady_state(cfg, blocks):
         if t > T - 5.0:                      # one period is 5 s
             peak = max(peak, float(np.linalg.norm(x[0:3])))
     assert pred == pytest.approx(peak, rel=2e-2)
+
+
+def test_command_noise_covariance_is_the_lyapunov_sum_and_refuses_bad_input(cfg, blocks):
+    """sampled.command_noise_covariance against the covariance recursion computed another
+    way: the doubling P_2N = P_N + M^N P_N M^N^T from the one-period input covariance (an
+    independent algorithm; an off-by-one in the horizon would double-count the first period).
+    Symmetric positive semi-definite, linear in the input covariance; bad input refused."""
+    cm = L.modes(S.continuous_matrix(blocks), L.state_scales(cfg))
+    d = S.Discrete(blocks, S.LoopModel(250.0, 0.03), cm["null_basis"], cm["n_weak"])
+    inputs = np.diag([0.5, 1e-3, 2e-3, 5e-4])[:, :3]        # three independent noise sources
+    steps = 256
+    P = S.command_noise_covariance(d, inputs, steps * d.dt)
+    M = d.matrix()
+    G = np.zeros((d.n, 3))
+    G[:d.na] = d.G_full @ inputs
+    Pn, Mn = G @ G.T, M.copy()                               # one period: P_1, M^1
+    for _ in range(8):                                       # 2^8 = 256 periods
+        Pn, Mn = Pn + Mn @ Pn @ Mn.T, Mn @ Mn
+    np.testing.assert_allclose(P, Pn[:3, :3], rtol=1e-9, atol=1e-12 * np.abs(Pn[:3, :3]).max())
+    assert np.allclose(P, P.T) and np.min(np.linalg.eigvalsh(P)) >= -1e-12 * np.trace(P)
+    np.testing.assert_allclose(S.command_noise_covariance(d, 3 * inputs, steps * d.dt), 9 * P,
+                               rtol=1e-12)
+    for bad, msg in ((np.ones((3, 2)), "inputs: expected a 4 x r matrix"),
+                     (np.ones(4), "inputs: expected a 4 x r matrix")):
+        with pytest.raises(ValueError, match=msg):
+            S.command_noise_covariance(d, bad, 1.0)
+    for h in (0.0, -1.0, float("nan")):
+        with pytest.raises(ValueError, match="horizon: expected a duration > 0 s"):
+            S.command_noise_covariance(d, inputs, h)

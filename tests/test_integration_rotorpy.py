@@ -536,3 +536,89 @@ def test_rotor_noise_adds_the_seeded_sequence_to_the_rotor_commands():
     for bad in (0.0, -1.0, float("inf")):
         with pytest.raises(ValueError, match="rotor_noise: expected a finite standard deviation"):
             F.RotorNoise(Fixed(), bad)
+
+
+def _noise_flight(vehicle, kind, sigma, duration, seed=3):
+    """A flight at rest at the hover reference, no disturbance, rotorpy's aerodynamics on,
+    white rotor noise (flights.RotorNoise); the flown ENU positions and the noise sequence."""
+    from rotorpy.environments import Environment
+    from rotorpy.trajectories.hover_traj import HoverTraj
+    qp = F.vehicle_params(vehicle)
+    cfg = config_mod.load(CONFIGS / f"{vehicle}.toml")
+    init = {"x": np.zeros(3), "v": np.zeros(3), "q": np.array([0.0, 0, 0, 1]),
+            "w": np.zeros(3), "wind": np.zeros(3),
+            "rotor_speeds": np.full(qp["num_rotors"], F.hover_rotor_speed(qp))}
+    veh = DisturbedMultirotor(qp, force_enu=np.zeros(3), eps_M=0.0, initial_state=init,
+                              control_abstraction="cmd_motor_speeds", aero=True)
+    ctl = F.RotorNoise(F.make_controller(kind, qp, cfg), sigma, seed=seed)
+    env = Environment(vehicle=veh, controller=ctl, trajectory=HoverTraj(x0=np.zeros(3)),
+                      sim_rate=500.0, world=None, safety_margin=0.25)
+    x = np.asarray(env.run(t_final=duration, terminate=False, plot=False,
+                           animate_bool=False)["state"]["x"])
+    noise = sigma * np.random.default_rng(seed).standard_normal((len(x) - 1, qp["num_rotors"]))
+    return x, noise
+
+
+@pytest.mark.parametrize("kind", ["vtolgen-drag-model", "se3"])
+def test_rotor_noise_prediction_follows_the_flown_positions(kind):
+    """rotor_noise.linear_response, driven by the very noise sequence flights.RotorNoise adds,
+    against the flight in rotorpy (Crazyflie, 72 ms motors, aerodynamics on, 3 s, 1e-3 rad/s:
+    micrometres, far above the floors and well inside the linear range): per axis the
+    series correlate above 0.99 and the whole differs by less than 10 % RMS (measured 4 % for
+    vtolgen with the design-model drag, 6 % for SE3Control; what the models leave out is
+    rotorpy's rotor drag on SE3Control and the nonlinear terms). A frame or mixer error gives
+    O(1) differences, the config's disturbed hover as linearization point (its tilt couples
+    thrust into x, y) a z correlation of 0.88."""
+    from vtolgen.integrations.rotorpy import rotor_noise as RN
+    x, noise = _noise_flight("crazyflie", kind, 1e-3, 3.0)
+    p = RN.linear_response("crazyflie", kind, noise)
+    assert p.shape == x.shape
+    for ax in range(3):
+        assert np.corrcoef(x[:, ax], p[:, ax])[0, 1] > 0.99, ax
+    assert np.sqrt(np.mean((x - p) ** 2)) < 0.10 * np.sqrt(np.mean(p ** 2))
+
+
+def test_se3_noise_covariance_is_the_discrete_lyapunov_solution():
+    """se3_margins.noise_covariance over a long horizon against scipy's discrete Lyapunov
+    solver per channel (SE3Control's loops have no near-neutral modes, so the finite sum
+    converges to the stationary covariance); yaw moves no position; bad input refused."""
+    from scipy.linalg import solve_discrete_lyapunov
+    from vtolgen.integrations.rotorpy import se3_margins as S
+    qp = F.vehicle_params("hummingbird")
+    inputs = np.diag([0.02, 1e-3, 2e-3, 5e-4])
+    P = S.noise_covariance(qp, inputs, 60.0)
+    for i, ch in enumerate(S.CHANNELS):
+        axis = S.POSITION_OF[ch]
+        if axis is None:
+            continue
+        A, B, K = S.channel_model(ch, qp)
+        Phi, Gam = S.discrete(A, B, 500.0)
+        X = solve_discrete_lyapunov(Phi - Gam @ K, (Gam * inputs[i, i]) @ (Gam * inputs[i, i]).T)
+        np.testing.assert_allclose(P[axis, axis], X[0, 0], rtol=1e-6, err_msg=ch)
+    assert np.count_nonzero(P - np.diag(np.diag(P))) == 0
+    with pytest.raises(ValueError, match="inputs: expected a 4 x r matrix"):
+        S.noise_covariance(qp, np.ones((3, 3)), 1.0)
+    with pytest.raises(ValueError, match="horizon: expected a duration > 0 s"):
+        S.noise_covariance(qp, inputs, 0.0)
+
+
+def test_rotor_noise_inputs_and_refusals():
+    """wrench_noise_inputs: one column per rotor, the collective thrust row 2 k_eta w_hover
+    sigma for every rotor (the linearized k_eta w^2), the mixer's moments; the FRD/u_t view of
+    them; bad sigma, a bad noise array and an unknown controller refused by name."""
+    from vtolgen.integrations.rotorpy import rotor_noise as RN
+    qp = F.vehicle_params("crazyflie")
+    W = RN.wrench_noise_inputs(qp, 2.0)
+    kt = 2 * qp["k_eta"] * F.hover_rotor_speed(qp) * 2.0
+    np.testing.assert_allclose(W[0], np.full(4, kt), rtol=1e-12)
+    np.testing.assert_allclose(allocation(qp) @ (W / kt), np.eye(4), atol=1e-9)
+    V = RN.vtolgen_inputs(W, qp["mass"])
+    np.testing.assert_allclose(V[0], W[0] / qp["mass"])
+    np.testing.assert_array_equal(V[1:], W[1:] * np.array([[1.0], [-1.0], [-1.0]]))
+    for bad in (0.0, -1.0, float("nan")):
+        with pytest.raises(ValueError, match="sigma: expected a finite standard deviation"):
+            RN.wrench_noise_inputs(qp, bad)
+    with pytest.raises(ValueError, match="rotor_noise: expected a steps x 4 array"):
+        RN.linear_response("crazyflie", "se3", np.zeros((5, 3)))
+    with pytest.raises(ValueError, match="unknown controller 'pid'"):
+        RN.position_covariance("crazyflie", "pid")

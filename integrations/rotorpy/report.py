@@ -22,7 +22,8 @@ rotorpy markers) and docs/img/.
 decaying, and writes when each stays below 1e-15 m, where it sits then, and where it sits in
 the last 10 s of the flight (floor-VEHICLE.md): the floors the 30 s numbers of the far start
 compare (docs/simulation.md); with --rotor-noise SIGMA the same flights with white noise
-added to the commanded rotor speeds (floor-VEHICLE-noise.md). --length-unit measures the length-unit extension
+added to the commanded rotor speeds and, beside each tail, its linear prediction
+(rotor_noise.py; floor-VEHICLE-noise.md). --length-unit measures the length-unit extension
 (derive/units.py: the saturation widths C instead of 1 m, 1 m/s): the preset re-tuned in that
 unit with the limits given, every scenario flown with it beside SE3Control (unit-VEHICLE.md).
 --margins compares at equal robustness: every scenario of a vehicle (the Crazyflie's by
@@ -97,20 +98,30 @@ FLOOR_LEVEL = 1e-15   # m: "at the floor" = below this for the rest of the fligh
 FLOOR_LAST = 10.0     # s: the end of the flight summarised whatever the level
 
 
-def floor_table(res):
-    """Markdown: per flight, when the error stays below FLOOR_LEVEL and what it does after."""
+def floor_table(res, rotor_noise=None):
+    """Markdown: per flight, when the error stays below FLOOR_LEVEL and what it does after;
+    with rotor_noise (rad/s) also the linear prediction of the tail's median under that noise
+    (rotor_noise.position_covariance at the flight's end)."""
+    pred = rotor_noise is not None
     rows = ["| vehicle, scenario | controller | flight | stays below 1e-15 m after | then: min / median / max "
-            f"| last {FLOOR_LAST:.0f} s: min / median / max |",
-            "|---|---|---|---|---|---|"]
+            f"| last {FLOOR_LAST:.0f} s: min / median / max |" +
+            (" predicted median (linear) |" if pred else ""),
+            "|---|---|---|---|---|---|" + ("---|" if pred else "")]
     for r in res:
         t, e = np.asarray(r["t"], float), np.asarray(r["err"], float)
         f = F.floor_of(t, e, FLOOR_LEVEL)
         after = ("not within the flight | —" if f is None else
                  f"{f[0]:.1f} s | {f[1]:.2g} / {f[2]:.2g} / {f[3]:.2g} m")
         last = e[t >= t[-1] - FLOOR_LAST]
-        rows.append(f"| {r['vehicle']}, {r['scenario']} | {r['controller']} | "
-                    f"{r['metrics']['t_end']:.0f} s | {after} | {last.min():.2g} / "
-                    f"{np.median(last):.2g} / {last.max():.2g} m |")
+        row = (f"| {r['vehicle']}, {r['scenario']} | {r['controller']} | "
+               f"{r['metrics']['t_end']:.0f} s | {after} | {last.min():.2g} / "
+               f"{np.median(last):.2g} / {last.max():.2g} m |")
+        if pred:
+            from .rotor_noise import median_norm, position_covariance
+            P = position_covariance(r["vehicle"], r["controller"], rotor_noise,
+                                    horizon=float(t[-1]))
+            row += f" {median_norm(P):.2g} m |"
+        rows.append(row)
     return "\n".join(rows)
 
 
@@ -397,7 +408,7 @@ def main(argv=None):
         print(md)
         return 0
     if a.floor:
-        md = floor_table(run_floor(vehicle, a.jobs, a.rotor_noise))
+        md = floor_table(run_floor(vehicle, a.jobs, a.rotor_noise), a.rotor_noise)
         name = f"floor-{vehicle}" + ("" if a.rotor_noise is None else "-noise")
         if a.rotor_noise is not None:
             md = (f"rotor speed command noise: {a.rotor_noise:g} rad/s (white, seeded)\n\n"

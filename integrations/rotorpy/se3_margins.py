@@ -122,6 +122,40 @@ def modes(qp, rate=500.0, ctl=None, channels=CHANNELS):
     return float(np.min(-s.real)), float(np.min(-s.real / np.abs(s)))
 
 
+# the position axis (ENU index) each channel's first state is: roll tilts toward y, pitch
+# toward x; yaw moves no position at hover
+POSITION_OF = {"thrust": 2, "roll": 1, "pitch": 0, "yaw": None}
+
+
+def noise_covariance(qp, inputs, horizon, rate=500.0, ctl=None):
+    """The position's response to white noise on the wrench reaching the motors, as
+    verify/gains/sampled.command_noise_covariance gives vtolgen's: a sample inputs e_k (e_k
+    independent, unit covariance; inputs 4 x r, rows CHANNELS in rotorpy's units: thrust N,
+    moments N m FLU) added to the held command over period k; the covariance (3 x 3, m^2,
+    ENU) of the position at t = horizon from rest. The channels are independent at hover and
+    each drives its own position axis (POSITION_OF), so the covariance is diagonal whatever
+    the inputs' correlation between channels."""
+    inputs = np.asarray(inputs, float)
+    if inputs.ndim != 2 or inputs.shape[0] != len(CHANNELS):
+        raise ValueError(f"inputs: expected a {len(CHANNELS)} x r matrix, got shape "
+                         f"{inputs.shape}")
+    if not (math.isfinite(horizon) and horizon > 0):
+        raise ValueError(f"horizon: expected a duration > 0 s, got {horizon!r}")
+    P = np.zeros((3, 3))
+    for i, ch in enumerate(CHANNELS):
+        axis = POSITION_OF[ch]
+        if axis is None:
+            continue
+        A, B, K = channel_model(ch, qp, ctl)
+        Phi, Gam = discrete(A, B, rate)
+        M = Phi - Gam @ K
+        x = Gam[:, 0] * float(np.linalg.norm(inputs[i]))
+        for _ in range(int(round(horizon * rate))):
+            P[axis, axis] += float(x[0] ** 2)
+            x = M @ x
+    return P
+
+
 def _limits(min_gain_margin, min_phase_margin_deg, min_damping):
     """The tuner's limits (verify/gains/tuning.Limits defaults) where a value is not given."""
     from vtolgen.verify.gains.tuning import Limits

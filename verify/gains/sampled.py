@@ -202,6 +202,7 @@ class Discrete:
         if r < 1e-12 * dt:
             r = 0.0
         Phi, G_full = _hold(Ac, Bc, dt)
+        self.G_full = G_full                  # a command held over one whole period
         if r == 0.0:
             self.G = {m: G_full}              # command c_{k-m} over the whole period
         else:
@@ -348,6 +349,32 @@ def delay_margin(B, model, null_basis, n_weak=0, max_delay=None):
     if not stable_with(0.0):
         return 0.0
     return _bisect(stable_with, 0.0, max_delay, steps=24)
+
+
+# --- sensitivity to actuator noise ---------------------------------------------------------
+
+def command_noise_covariance(disc, inputs, horizon):
+    """The position's response to white noise on the wrench reaching the motors: a sample
+    w_k = inputs e_k (e_k independent, zero mean, unit covariance; inputs N_CMD x r, in the
+    command's units: u_t m/s^2, torque N m) added to the held command over period k. Returns
+    the covariance (3 x 3, m^2, NED) of the position at t = horizon from a loop at rest:
+    sum_j (C M^j G inputs)(C M^j G inputs)^T over the horizon's periods, the finite-horizon
+    value of the recursion P+ = M P M^T + G inputs inputs^T G^T. Finite because the weakly
+    identifiable estimate modes (|z| within WEAK_BAND of 1) would make a stationary value one
+    of hours."""
+    inputs = np.asarray(inputs, float)
+    if inputs.ndim != 2 or inputs.shape[0] != N_CMD:
+        raise ValueError(f"inputs: expected a {N_CMD} x r matrix, got shape {inputs.shape}")
+    if not (math.isfinite(horizon) and horizon > 0):
+        raise ValueError(f"horizon: expected a duration > 0 s, got {horizon!r}")
+    M = disc.matrix()
+    X = np.zeros((disc.n, inputs.shape[1]))
+    X[:disc.na] = disc.G_full @ inputs
+    P = np.zeros((3, 3))
+    for _ in range(int(round(horizon / disc.dt))):
+        P += X[:3] @ X[:3].T
+        X = M @ X
+    return P
 
 
 # --- the report -----------------------------------------------------------------------------
