@@ -39,6 +39,11 @@ without drawing it and valid for an open loop that is itself unstable. The delay
 the extra delay (all channels) that destabilizes it. The phase margin of a channel divided by
 its crossover frequency would give the same kind of number per channel; the delay margin is
 reported because a delay is what a flight stack adds.
+
+Sensitivity to actuator noise (command_noise_covariance): white noise added to the wrench that
+reaches the motors, held over each period, and the covariance of the position it leaves after
+a horizon; integrations/rotorpy/rotor_noise.py maps rotor speed noise onto it and compares it
+with flights.
 """
 import functools
 import math
