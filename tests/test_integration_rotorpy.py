@@ -622,3 +622,20 @@ def test_rotor_noise_inputs_and_refusals():
         RN.linear_response("crazyflie", "se3", np.zeros((5, 3)))
     with pytest.raises(ValueError, match="unknown controller 'pid'"):
         RN.position_covariance("crazyflie", "pid")
+
+
+@pytest.mark.parametrize("argv, msg", [
+    (["--sigma=-1e-8"], "--sigma: expected a finite number > 0"),
+    (["--horizon", "0"], "--horizon: expected a finite number > 0"),
+    (["--max-thrust", "0.5"], "--max-thrust: only with --probe"),
+    (["--probe", "crazyflie", "--max-thrust", "0.3"], "the crazyflie preset breaks the tuner's limits"),
+])
+def test_rotor_noise_command_refuses_bad_options(argv, msg, capsys):
+    """python -m vtolgen.integrations.rotorpy.rotor_noise: a bad option is an argparse error
+    naming it (exit 2), before any long computation; a thrust limit below the one the
+    Crazyflie preset was tuned with is refused naming what the preset breaks."""
+    from vtolgen.integrations.rotorpy import rotor_noise as RN
+    with pytest.raises(SystemExit) as e:
+        RN.main(argv)
+    assert e.value.code == 2
+    assert msg in capsys.readouterr().err

@@ -227,6 +227,9 @@ def main(argv=None):
     a = p.parse_args(argv)
     if a.max_thrust is not None and a.probe is None:
         p.error("--max-thrust: only with --probe")
+    for name, v in (("--sigma", a.sigma), ("--horizon", a.horizon)):
+        if not (math.isfinite(v) and v > 0):
+            p.error(f"{name}: expected a finite number > 0, got {v:g}")
     try:
         if a.probe:
             print(probe_table(a.probe, probe(a.probe, a.max_thrust, sigma=a.sigma,
