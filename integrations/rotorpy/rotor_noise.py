@@ -9,14 +9,16 @@ collective thrust and the FLU moments; the rotor lag is in both loop models. Whi
 sigma rad/s on every rotor is then white noise on the wrench with the input matrix
 wrench_noise_inputs(qp, sigma) (4 x rotors, one column per rotor), correlated between channels
 only through the mixer. With it:
-  vtolgen     verify/gains/sampled.command_noise_response on the preset's sampled loop (the
-              paper's law linearized at hover, motor lag, 500 Hz hold; NED/FRD: u_t = T / m,
-              torque (M_x, -M_y, -M_z)),
-  SE3Control  se3_margins.noise_response on its channel models (the same vehicle, lag, hold),
+  vtolgen     verify/gains/sampled.command_noise_covariance on the preset's sampled loop (the
+              paper's law linearized at the undisturbed hover, motor lag, 500 Hz hold;
+              NED/FRD: u_t = T / m, torque (M_x, -M_y, -M_z)),
+  SE3Control  se3_margins.noise_covariance on its channel models (the same vehicle, lag,
+              hold),
 both the covariance of the position at t = horizon from rest, summarised as report --floor
-summarises a flight's tail (the median of |p|) and as its RMS. What the models leave out: rotorpy's
-aerodynamics, the nonlinear terms, and the drag in vtolgen's design model (the flights of
-report --floor fly vtolgen-drag-model; the prediction is the paper's law).
+summarises a flight's tail (the median of |p|) and as its RMS. What the models leave out:
+rotorpy's aerodynamics and the nonlinear terms. report --floor flies vtolgen-drag-model, whose
+design-model drag cancels rotorpy's linear rotor drag: its loop on the dragged vehicle is the
+paper's on the drag-free model, which is what is predicted for it.
 
     python -m vtolgen.integrations.rotorpy.rotor_noise [--sigma 1e-8]   # both vehicles
     python -m vtolgen.integrations.rotorpy.rotor_noise --probe crazyflie --max-thrust 0.575
@@ -32,7 +34,7 @@ from vtolgen.verify.gains import linearize as L
 from vtolgen.verify.gains import sampled as SD
 
 from . import se3_margins as S
-from .flights import hover_rotor_speed, matched_se3, vehicle_params
+from .flights import hover_rotor_speed, make_controller, vehicle_params
 from .vehicle import allocation
 
 KINDS = ("vtolgen", "se3", "se3-matched", "se3-margins")   # as flights.make_controller
@@ -65,15 +67,12 @@ def vtolgen_disc(cfg, rate=RATE):
     return SD.Discrete(B, model, cm["null_basis"], cm["n_weak"])
 
 
-def se3_of(kind, qp, cfg):
-    from rotorpy.controllers.quadrotor_control import SE3Control
-    if kind == "se3":
-        return SE3Control(qp)
-    if kind == "se3-matched":
-        return matched_se3(qp, cfg)
-    if kind == "se3-margins":
-        return S.at_margins(qp)
-    raise ValueError(f"unknown controller {kind!r} (one of {', '.join(KINDS)})")
+def se3_controller(kind, qp, cfg):
+    """The SE3Control of a KINDS name, as the flights make it (flights.make_controller)."""
+    if kind not in KINDS[1:]:
+        raise ValueError(f"unknown controller {kind!r} (one of {', '.join(KINDS)} or "
+                         f"vtolgen-drag-model)")
+    return make_controller(kind, qp, cfg)
 
 
 def position_covariance(vehicle, kind, sigma=SIGMA, horizon=60.0, rate=RATE, cfg=None):
@@ -88,7 +87,7 @@ def position_covariance(vehicle, kind, sigma=SIGMA, horizon=60.0, rate=RATE, cfg
     if kind in ("vtolgen", "vtolgen-drag-model"):
         return SD.command_noise_covariance(vtolgen_disc(cfg, rate),
                                            vtolgen_inputs(inputs, qp["mass"]), horizon)
-    return S.noise_covariance(qp, inputs, horizon, rate, se3_of(kind, qp, cfg))
+    return S.noise_covariance(qp, inputs, horizon, rate, se3_controller(kind, qp, cfg))
 
 
 def linear_response(vehicle, kind, rotor_noise, rate=RATE):
@@ -112,9 +111,11 @@ def linear_response(vehicle, kind, rotor_noise, rate=RATE):
         for k, w in enumerate(uv):
             X = M @ X
             X[:d.na] += G @ w
+            # the linearization's heading puts the body's forward axis along its first axis,
+            # as rotorpy's yaw 0 puts it along ENU x: model (1, 2, 3) = ENU (x, -y, -z)
             out[k + 1] = (X[0], -X[1], -X[2])
         return out
-    ctl = se3_of(kind, qp, cfg)
+    ctl = se3_controller(kind, qp, cfg)
     for i, ch in enumerate(S.CHANNELS):
         axis = S.POSITION_OF[ch]
         if axis is None:
