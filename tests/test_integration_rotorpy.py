@@ -2,6 +2,8 @@
 rotorpy 3.0.0's own Environment, flying rotorpy's vehicles with their motor dynamics and
 aerodynamics. Short flights here (a few seconds each; the README's example as printed, 10 s);
 `make sim` flies the 30 s comparison against rotorpy's SE3Control (docs/simulation.md)."""
+import math
+
 import numpy as np
 import pytest
 
@@ -266,8 +268,8 @@ def test_floor_of_finds_where_an_error_stays_low():
 
 
 def test_report_refuses_an_option_it_would_ignore(capsys):
-    """report: --vehicle without --floor, --length-unit or --margins, or two of those, exit 2
-    before anything flies."""
+    """report: --vehicle without --floor, --length-unit or --margins, or two of those, a bad
+    or misplaced --rotor-noise or --rotor-scale: exit 2 before anything flies."""
     from vtolgen.integrations.rotorpy import report as R
     one = "--floor, --length-unit and --margins: one at a time"
     for argv, msg in ((["--vehicle", "crazyflie"],
@@ -278,7 +280,12 @@ def test_report_refuses_an_option_it_would_ignore(capsys):
                       (["--floor", "--rotor-noise", "-1"],
                        "--rotor-noise: expected a finite standard deviation > 0 rad/s, got -1"),
                       (["--floor", "--rotor-noise", "nan"],
-                       "--rotor-noise: expected a finite standard deviation > 0 rad/s, got nan")):
+                       "--rotor-noise: expected a finite standard deviation > 0 rad/s, got nan"),
+                      (["--rotor-scale", "3"], "--rotor-scale: only with --floor"),
+                      (["--floor", "--rotor-scale", "0"],
+                       "--rotor-scale: expected a finite factor > 0, got 0.0"),
+                      (["--floor", "--rotor-scale", "3", "--rotor-noise", "1e-8"],
+                       "--rotor-scale: not with --rotor-noise")):
         with pytest.raises(SystemExit) as ex:
             R.main(argv)
         assert ex.value.code == 2 and msg in capsys.readouterr().err
@@ -639,3 +646,32 @@ def test_rotor_noise_command_refuses_bad_options(argv, msg, capsys):
         RN.main(argv)
     assert e.value.code == 2
     assert msg in capsys.readouterr().err
+
+
+def test_rescaled_rotors_is_the_same_vehicle_in_exact_arithmetic():
+    """flights.rescaled_rotors(qp, s): rotorpy's own state derivative (Multirotor._s_dot_fn,
+    aerodynamics on) at the rotor speeds w / sqrt(s) is the same but for a rotor speed rate
+    1 / sqrt(s) as large, for a moving, tilted state off the commanded speeds; a 1 s far start flown by SE3Control on
+    both ends at the same place to rounding; a bad factor refused by name."""
+    from rotorpy.vehicles.multirotor import Multirotor
+    qp, s = F.vehicle_params("crazyflie"), 3.1
+    qs = F.rescaled_rotors(qp, s)
+    state = {"x": np.array([0.1, -0.2, 0.3]), "v": np.array([0.5, -0.3, 0.2]),
+             "q": np.array([0.05, -0.03, 0.02, 1.0]) / np.linalg.norm([0.05, -0.03, 0.02, 1.0]),
+             "w": np.array([0.3, -0.1, 0.2]), "wind": np.zeros(3),
+             "rotor_speeds": np.array([1700.0, 1800.0, 1750.0, 1850.0])}
+    cmd = np.array([1720.0, 1790.0, 1760.0, 1830.0])
+    a = Multirotor(qp, aero=True)._s_dot_fn(0.0, Multirotor._pack_state(state), cmd)
+    st = dict(state, rotor_speeds=state["rotor_speeds"] / math.sqrt(s))
+    b = Multirotor(qs, aero=True)._s_dot_fn(0.0, Multirotor._pack_state(st), cmd / math.sqrt(s))
+    n = len(a) - qp["num_rotors"]                      # the rotor speeds are the last states
+    np.testing.assert_allclose(b[:n], a[:n], rtol=1e-12, atol=1e-12 * np.abs(a[:n]).max())
+    np.testing.assert_allclose(b[n:] * math.sqrt(s), a[n:], rtol=1e-12)
+    assert np.abs(a[3:6]).max() > 0.1                   # accelerating: not a trivial check
+    cfg = config_mod.load(CONFIGS / "crazyflie.toml")
+    x1 = F.fly("crazyflie", "far-start", "se3", cfg, duration=1.0)["x"]
+    x2 = F.fly("crazyflie", "far-start", "se3", cfg, duration=1.0, rotor_scale=s)["x"]
+    assert np.max(np.abs(x2 - x1)) < 1e-9 * np.max(np.abs(x1))
+    for bad in (0.0, -2.0, float("inf")):
+        with pytest.raises(ValueError, match="rotor_scale: expected a finite factor > 0"):
+            F.rescaled_rotors(qp, bad)

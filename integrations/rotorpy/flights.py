@@ -19,7 +19,9 @@ se3-matched (SE3Control with the config's position stiffness: matched_se3), se3-
 se3_margins.at_margins; on the Crazyflie the shipped gains keep only 14.4 deg).
 rotor_noise (fly): white noise of that standard deviation (rad/s, seeded) added to every
 commanded rotor speed, the same sequence for every controller: the loop's sensitivity to an
-actuator perturbation of known size, which is what sets the floors of report --floor.
+actuator perturbation of known size, which is what orders the floors of report --floor.
+rotor_scale (fly): the same vehicle with its rotor speeds represented 1 / sqrt(s) as large
+(rescaled_rotors): what changes with it is rounding only.
 Metrics: the position error at 10 s and at the end, the time after which it stays below 1 cm,
 and the samples after the first second whose commanded rotor speeds leave the vehicle's range
 (rotor_speed_min .. rotor_speed_max): a saturated command.
@@ -54,6 +56,28 @@ def vehicle_params(name):
 
 def hover_rotor_speed(qp):
     return math.sqrt(qp["mass"] * 9.81 / (qp["num_rotors"] * qp["k_eta"]))
+
+
+def rescaled_rotors(qp, s):
+    """rotorpy's vehicle qp with its rotor speeds represented 1 / sqrt(s) times as large:
+    k_eta and k_m times s, k_d, k_z and k_flap times sqrt(s), the rotor speed limits and
+    motor noise over sqrt(s). In exact arithmetic it is the same vehicle: at w / sqrt(s) the
+    rotor thrust k_eta w^2, the yaw moment k_m w^2, the rotor drag and flapping k w v are
+    unchanged, the rotor lag w' = (w_c - w) / tau is linear in w, and a controller that
+    allocates through qp's k_eta commands w / sqrt(s). Only the floating-point representation
+    of the rotor speed differs, so a flight that changes with s changes by rounding alone
+    (report --floor --rotor-scale)."""
+    if not (math.isfinite(s) and s > 0):
+        raise ValueError(f"rotor_scale: expected a finite factor > 0, got {s!r}")
+    out = dict(qp)
+    r = math.sqrt(s)
+    out["k_eta"], out["k_m"] = qp["k_eta"] * s, qp["k_m"] * s
+    for k in ("k_d", "k_z", "k_flap"):
+        out[k] = qp.get(k, 0.0) * r
+    for k in ("rotor_speed_min", "rotor_speed_max", "motor_noise_std"):
+        if k in qp:
+            out[k] = qp[k] / r
+    return out
 
 
 def scenario(name, qp, cfg):
@@ -164,10 +188,12 @@ class RotorNoise:
 
 
 def fly(vehicle, scen, kind, cfg, duration=30.0, rate=500.0, length_unit=None,
-        rotor_noise=None):
+        rotor_noise=None, rotor_scale=None):
     """One flight; returns the time series and the metrics (length_unit: make_controller;
-    rotor_noise: None, or the standard deviation of RotorNoise, rad/s)."""
+    rotor_noise: None, or the standard deviation of RotorNoise, rad/s; rotor_scale: None, or
+    the s of rescaled_rotors)."""
     qp = vehicle_params(vehicle)
+    qp = qp if rotor_scale is None else rescaled_rotors(qp, rotor_scale)
     traj, init, force, eps_M = scenario(scen, qp, cfg)
     veh = DisturbedMultirotor(qp, force_enu=force, eps_M=eps_M, initial_state=init,
                               control_abstraction="cmd_motor_speeds", aero=True)

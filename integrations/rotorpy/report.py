@@ -13,7 +13,7 @@ rotorpy markers) and docs/img/.
     python -m vtolgen.integrations.rotorpy.report --out out/rotorpy [--duration 30]
         [--jobs 2] [--update-docs] [--plot-only]
     python -m vtolgen.integrations.rotorpy.report --floor [--vehicle V] [--rotor-noise SIGMA]
-        [--out out/rotorpy]
+        [--rotor-scale S] [--out out/rotorpy]
     python -m vtolgen.integrations.rotorpy.report --length-unit C [--vehicle V]
         [--max-thrust N] [--min-gain-margin K] [--min-phase-margin DEG]
     python -m vtolgen.integrations.rotorpy.report --margins [--vehicle V] [--out out/rotorpy]
@@ -23,7 +23,9 @@ decaying, and writes when each stays below 1e-15 m, where it sits then, and wher
 the last 10 s of the flight (floor-VEHICLE.md): the floors the 30 s numbers of the far start
 compare (docs/simulation.md); with --rotor-noise SIGMA the same flights with white noise
 added to the commanded rotor speeds and, beside each tail, its linear prediction
-(rotor_noise.py; floor-VEHICLE-noise.md). --length-unit measures the length-unit extension
+(rotor_noise.py; floor-VEHICLE-noise.md); with --rotor-scale S the same vehicle with its rotor
+speeds represented 1/sqrt(S) as large (flights.rescaled_rotors: the same flights in exact
+arithmetic, so what moves the floors is rounding; floor-VEHICLE-scaleS.md). --length-unit measures the length-unit extension
 (derive/units.py: the saturation widths C instead of 1 m, 1 m/s): the preset re-tuned in that
 unit with the limits given, every scenario flown with it beside SE3Control (unit-VEHICLE.md).
 --margins compares at equal robustness: every scenario of a vehicle (the Crazyflie's by
@@ -59,10 +61,10 @@ LABEL = {"hover-force": "hover, constant force + lever torque",
          "circle-drag": "circle 1 m, 0.2 Hz, drag", "far-start": "start 2 m away"}
 
 
-def _one(job, downsample=True, rotor_noise=None):
+def _one(job, downsample=True, rotor_noise=None, rotor_scale=None):
     """One flight: job = (vehicle, scenario, controller, duration) with the vehicle's preset,
-    or (..., config, length unit) for the length-unit extension (run_unit); rotor_noise:
-    flights.fly's."""
+    or (..., config, length unit) for the length-unit extension (run_unit); rotor_noise,
+    rotor_scale: flights.fly's."""
     vehicle, scen, kind, duration, *unit = job
     try:
         os.nice(5)
@@ -70,11 +72,13 @@ def _one(job, downsample=True, rotor_noise=None):
         pass
     cfg, c = unit if unit else (config_mod.load(CONFIGS / f"{vehicle}.toml"), None)
     # the tuned config of run_unit carries its width (gains.saturation_width = c)
-    r = F.fly(vehicle, scen, kind, cfg, duration=duration, rotor_noise=rotor_noise)
+    r = F.fly(vehicle, scen, kind, cfg, duration=duration, rotor_noise=rotor_noise,
+              rotor_scale=rotor_scale)
     step = max(1, len(r["t"]) // 3000) if downsample else 1
     return {"vehicle": vehicle, "scenario": scen, "controller": kind, "exit": r["exit"],
             "length_unit": c,
             "metrics": r["metrics"], "wall_s": r["wall_s"], "rotor_noise": rotor_noise,
+            "rotor_scale": rotor_scale,
             "t": r["t"][::step].tolist(), "err": r["err"][::step].tolist()}
 
 
@@ -125,18 +129,19 @@ def floor_table(res, rotor_noise=None):
     return "\n".join(rows)
 
 
-def fly_all(work, jobs, downsample=True, rotor_noise=None):
+def fly_all(work, jobs, downsample=True, rotor_noise=None, rotor_scale=None):
     """The flights of `work` (see _one), in `jobs` worker processes."""
     if jobs > 1:
         with ProcessPoolExecutor(jobs) as ex:
             return list(ex.map(_one, work, [downsample] * len(work),
-                               [rotor_noise] * len(work)))
-    return [_one(w, downsample, rotor_noise) for w in work]
+                               [rotor_noise] * len(work), [rotor_scale] * len(work)))
+    return [_one(w, downsample, rotor_noise, rotor_scale) for w in work]
 
 
-def run_floor(vehicle, jobs, rotor_noise=None):
+def run_floor(vehicle, jobs, rotor_noise=None, rotor_scale=None):
     work = [(vehicle, "far-start", kind, t) for kind, t in FLOOR_FLIGHTS[vehicle]]
-    return fly_all(work, jobs, downsample=False, rotor_noise=rotor_noise)
+    return fly_all(work, jobs, downsample=False, rotor_noise=rotor_noise,
+                   rotor_scale=rotor_scale)
 
 
 # --margins: the controllers flown in every scenario (the circle also with the feedforward)
@@ -361,6 +366,10 @@ def main(argv=None):
                    help="with --floor: white noise of SIGMA rad/s (seeded, the same for every "
                         "controller) added to the commanded rotor speeds, the loops' "
                         "sensitivity to a known actuator perturbation (floor-VEHICLE-noise.md)")
+    p.add_argument("--rotor-scale", type=float, metavar="S",
+                   help="with --floor: the same vehicle with its rotor speeds represented "
+                        "1/sqrt(S) as large (flights.rescaled_rotors: equal in exact "
+                        "arithmetic, so what changes is rounding; floor-VEHICLE-scaleS.md)")
     p.add_argument("--margins", action="store_true",
                    help="instead: every scenario of --vehicle with SE3Control also made to "
                         "keep the presets' margins and damping (x2 / 30 deg / 0.3), beside "
@@ -382,6 +391,16 @@ def main(argv=None):
     if a.rotor_noise is not None and not (np.isfinite(a.rotor_noise) and a.rotor_noise > 0):
         p.error(f"--rotor-noise: expected a finite standard deviation > 0 rad/s, got "
                 f"{a.rotor_noise:g}")
+    if a.rotor_scale is not None:
+        if not a.floor:
+            p.error("--rotor-scale: only with --floor")
+        if a.rotor_noise is not None:
+            p.error("--rotor-scale: not with --rotor-noise (its noise is in rad/s of the rotor "
+                    "speed, which the scale changes)")
+        try:
+            F.rescaled_rotors(F.vehicle_params("hummingbird"), a.rotor_scale)
+        except ValueError as e:
+            p.error("--" + str(e).replace("_", "-", 1))
     vehicle = a.vehicle or ("hummingbird" if a.floor else "crazyflie")
     out = Path(a.out)
     if a.length_unit is not None:
@@ -408,11 +427,18 @@ def main(argv=None):
         print(md)
         return 0
     if a.floor:
-        md = floor_table(run_floor(vehicle, a.jobs, a.rotor_noise), a.rotor_noise)
+        md = floor_table(run_floor(vehicle, a.jobs, a.rotor_noise, a.rotor_scale),
+                         a.rotor_noise)
         name = f"floor-{vehicle}" + ("" if a.rotor_noise is None else "-noise")
         if a.rotor_noise is not None:
             md = (f"rotor speed command noise: {a.rotor_noise:g} rad/s (white, seeded)\n\n"
                   + md)
+        if a.rotor_scale is not None:
+            name += f"-scale{a.rotor_scale:g}"
+            w = F.hover_rotor_speed(F.rescaled_rotors(F.vehicle_params(vehicle), a.rotor_scale))
+            md = (f"rotor speeds represented 1/sqrt({a.rotor_scale:g}) as large "
+                  f"(flights.rescaled_rotors): hover {w:.2f} rad/s, its floating-point quantum "
+                  f"{np.spacing(w):.3g} rad/s\n\n" + md)
         (out / f"{name}.md").write_text(md + "\n")
         print(md)
         return 0
