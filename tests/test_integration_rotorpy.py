@@ -675,3 +675,19 @@ def test_rescaled_rotors_is_the_same_vehicle_in_exact_arithmetic():
     for bad in (0.0, -2.0, float("inf")):
         with pytest.raises(ValueError, match="rotor_scale: expected a finite factor > 0"):
             F.rescaled_rotors(qp, bad)
+
+
+def test_command_rounding_is_rounding_not_slope():
+    """rotor_noise.command_rounding: near hover what is left of SE3Control's and vtolgen's
+    rotor commands after their linear part does not grow with the perturbation (1e-13 and
+    1e-11: the same to 2 times; a wrong Jacobian would leave a residual 100 times larger at
+    the larger one) and is below the rotor speed's quantum at hover; others refused."""
+    from vtolgen.integrations.rotorpy import rotor_noise as RN
+    ulp = np.spacing(F.hover_rotor_speed(F.vehicle_params("crazyflie")))
+    for kind in ("se3", "vtolgen"):
+        small = RN.command_rounding("crazyflie", kind, samples=100, scale=1e-13)
+        large = RN.command_rounding("crazyflie", kind, samples=100, scale=1e-11)
+        assert 0 < small < ulp and 0 < large < ulp, kind
+        assert 0.5 < large / small < 2.0, kind
+    with pytest.raises(ValueError, match="command_rounding: vtolgen, vtolgen-drag-model or se3"):
+        RN.command_rounding("crazyflie", "se3-margins")

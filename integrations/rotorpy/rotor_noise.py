@@ -22,6 +22,7 @@ paper's on the drag-free model, which is what is predicted for it.
 
     python -m vtolgen.integrations.rotorpy.rotor_noise [--sigma 1e-8]   # both vehicles
     python -m vtolgen.integrations.rotorpy.rotor_noise --probe crazyflie --max-thrust 0.575
+    python -m vtolgen.integrations.rotorpy.rotor_noise --rounding
 """
 import argparse
 import math
@@ -158,6 +159,37 @@ def table(sigma=SIGMA, horizon=60.0, vehicles=("crazyflie", "hummingbird")):
 
 
 
+
+def command_rounding(vehicle, kind, samples=400, scale=1e-13, seed=0):
+    """A controller's own rounding on its commanded rotor speeds near hover (rad/s per rotor,
+    the standard deviation over `samples` states): at hover at the reference plus a seeded
+    perturbation of every state component (position, velocity, quaternion vector part, rate)
+    of size `scale`, the command minus its linear part (the Jacobian by central differences
+    at 1e-7, where the slope is exact to far below this) minus the command at hover. What is
+    left at perturbations this small is the rounding of the controller's arithmetic. A fresh
+    controller per state (vtolgen's estimates at zero, as at the start of a flight)."""
+    qp = vehicle_params(vehicle)
+    cfg = config_mod.load(CONFIGS / f"{vehicle}.toml")
+    if kind not in KINDS[:2] + ("vtolgen-drag-model",):
+        raise ValueError(f"command_rounding: vtolgen, vtolgen-drag-model or se3, not {kind!r}")
+    flat = {k: np.zeros(3) for k in ("x", "x_dot", "x_ddot", "x_ddddot", "x_dddot")}
+    flat.update(yaw=0.0, yaw_dot=0.0, yaw_ddot=0.0)
+    w_h = hover_rotor_speed(qp)
+    shared = None if kind.startswith("vtolgen") else make_controller(kind, qp, cfg)
+
+    def cmd(d):
+        q = np.array([d[6], d[7], d[8], 1.0])
+        state = {"x": d[0:3], "v": d[3:6], "q": q / np.linalg.norm(q), "w": d[9:12],
+                 "wind": np.zeros(3), "rotor_speeds": np.full(qp["num_rotors"], w_h)}
+        ctl = shared or make_controller(kind, qp, cfg)
+        return np.asarray(ctl.update(0.0, state, flat)["cmd_motor_speeds"], float)
+    h = 1e-7
+    J = np.column_stack([(cmd(h * e) - cmd(-h * e)) / (2 * h) for e in np.eye(12)])
+    c0 = cmd(np.zeros(12))
+    rng = np.random.default_rng(seed)
+    res = np.array([cmd(d) - c0 - J @ d for d in scale * rng.standard_normal((samples, 12))])
+    return float(np.std(res))
+
 PROBE_STEP = 1.2      # the factor each gain is moved by in probe
 
 
@@ -223,6 +255,9 @@ def main(argv=None):
     p.add_argument("--horizon", type=float, default=60.0, help="s (default %(default)g)")
     p.add_argument("--probe", choices=("crazyflie", "hummingbird"),
                    help="instead: move each tuner gain of that preset alone (probe)")
+    p.add_argument("--rounding", action="store_true",
+                   help="instead: each controller's own rounding on its rotor commands near "
+                        "hover (command_rounding), both vehicles")
     p.add_argument("--max-thrust", type=float, metavar="N",
                    help="with --probe: the tuner's thrust limit (the Crazyflie preset: 0.575)")
     a = p.parse_args(argv)
@@ -231,8 +266,18 @@ def main(argv=None):
     for name, v in (("--sigma", a.sigma), ("--horizon", a.horizon)):
         if not (math.isfinite(v) and v > 0):
             p.error(f"{name}: expected a finite number > 0, got {v:g}")
+    if a.rounding and a.probe:
+        p.error("--rounding and --probe: one at a time")
     try:
-        if a.probe:
+        if a.rounding:
+            kinds = ("vtolgen", "vtolgen-drag-model", "se3")
+            print("| vehicle | hover speed, its quantum | " + " | ".join(kinds) + " |\n|---|---|" +
+                  "---|" * len(kinds))
+            for v in ("crazyflie", "hummingbird"):
+                w = hover_rotor_speed(vehicle_params(v))
+                print(f"| {v} | {w:.1f}, {np.spacing(w):.3g} rad/s | " +
+                      " | ".join(f"{command_rounding(v, k):.2g} rad/s" for k in kinds) + " |")
+        elif a.probe:
             print(probe_table(a.probe, probe(a.probe, a.max_thrust, sigma=a.sigma,
                                              horizon=a.horizon)))
         else:
