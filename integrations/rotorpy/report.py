@@ -397,11 +397,12 @@ def main(argv=None):
         if a.rotor_noise is not None:
             p.error("--rotor-scale: not with --rotor-noise (its noise is in rad/s of the rotor "
                     "speed, which the scale changes)")
+    vehicle = a.vehicle or ("hummingbird" if a.floor else "crazyflie")
+    if a.rotor_scale is not None:
         try:
-            F.rescaled_rotors(F.vehicle_params("hummingbird"), a.rotor_scale)
+            scaled = F.rescaled_rotors(F.vehicle_params(vehicle), a.rotor_scale)
         except ValueError as e:
             p.error("--" + str(e).replace("_", "-", 1))
-    vehicle = a.vehicle or ("hummingbird" if a.floor else "crazyflie")
     out = Path(a.out)
     if a.length_unit is not None:
         from vtolgen.derive.units import check_unit
@@ -435,7 +436,7 @@ def main(argv=None):
                   + md)
         if a.rotor_scale is not None:
             name += f"-scale{a.rotor_scale:g}"
-            w = F.hover_rotor_speed(F.rescaled_rotors(F.vehicle_params(vehicle), a.rotor_scale))
+            w = F.hover_rotor_speed(scaled)
             md = (f"rotor speeds represented 1/sqrt({a.rotor_scale:g}) as large "
                   f"(flights.rescaled_rotors): hover {w:.2f} rad/s, its floating-point quantum "
                   f"{np.spacing(w):.3g} rad/s\n\n" + md)

@@ -31,7 +31,6 @@ import numpy as np
 
 from vtolgen.derive import config as config_mod
 from vtolgen.paths import CONFIGS
-from vtolgen.verify.gains import linearize as L
 from vtolgen.verify.gains import sampled as SD
 
 from . import se3_margins as S
@@ -62,10 +61,7 @@ def vtolgen_disc(cfg, rate=RATE):
     """The preset's discrete loop (sampled.Discrete) at `rate` with its motor lag, linearized
     at the undisturbed hover the noise flights hold (not at the config's [plant] disturbance,
     whose tilt would couple the thrust into the horizontal axes)."""
-    B = SD.open_loop_blocks(cfg, np.zeros(6))
-    cm = L.modes(SD.continuous_matrix(B), L.state_scales(cfg))
-    model = SD.LoopModel.from_config(cfg, rate=rate)
-    return SD.Discrete(B, model, cm["null_basis"], cm["n_weak"])
+    return SD.discrete_loop(cfg, SD.LoopModel.from_config(cfg, rate=rate), np.zeros(6))
 
 
 def se3_controller(kind, qp, cfg):
@@ -121,10 +117,8 @@ def linear_response(vehicle, kind, rotor_noise, rate=RATE):
         axis = S.POSITION_OF[ch]
         if axis is None:
             continue
-        A, B, K = S.channel_model(ch, qp, ctl)
-        Phi, Gam = S.discrete(A, B, rate)
-        M = Phi - Gam @ K
-        x = np.zeros(A.shape[0])
+        M, Gam = S.closed_loop(ch, qp, rate, ctl)
+        x = np.zeros(M.shape[0])
         for k, w in enumerate(u[:, i]):
             x = M @ x + Gam[:, 0] * w
             out[k + 1, axis] = x[0]
@@ -158,8 +152,6 @@ def table(sigma=SIGMA, horizon=60.0, vehicles=("crazyflie", "hummingbird")):
     return "\n".join(rows)
 
 
-
-
 def command_rounding(vehicle, kind, samples=400, scale=1e-13, seed=0):
     """A controller's own rounding on its commanded rotor speeds near hover (rad/s per rotor,
     the standard deviation over `samples` states): at hover at the reference plus a seeded
@@ -172,7 +164,7 @@ def command_rounding(vehicle, kind, samples=400, scale=1e-13, seed=0):
     cfg = config_mod.load(CONFIGS / f"{vehicle}.toml")
     if kind not in KINDS[:2] + ("vtolgen-drag-model",):
         raise ValueError(f"command_rounding: vtolgen, vtolgen-drag-model or se3, not {kind!r}")
-    flat = {k: np.zeros(3) for k in ("x", "x_dot", "x_ddot", "x_ddddot", "x_dddot")}
+    flat = {k: np.zeros(3) for k in ("x", "x_dot", "x_ddot", "x_dddot", "x_ddddot")}
     flat.update(yaw=0.0, yaw_dot=0.0, yaw_ddot=0.0)
     w_h = hover_rotor_speed(qp)
     shared = None if kind.startswith("vtolgen") else make_controller(kind, qp, cfg)
@@ -189,6 +181,7 @@ def command_rounding(vehicle, kind, samples=400, scale=1e-13, seed=0):
     rng = np.random.default_rng(seed)
     res = np.array([cmd(d) - c0 - J @ d for d in scale * rng.standard_normal((samples, 12))])
     return float(np.std(res))
+
 
 PROBE_STEP = 1.2      # the factor each gain is moved by in probe
 

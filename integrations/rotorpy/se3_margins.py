@@ -80,6 +80,14 @@ def discrete(A, B, rate):
     return _hold(A, B, 1.0 / rate)
 
 
+def closed_loop(channel, qp, rate=500.0, ctl=None):
+    """(M, Gamma): one channel's nominal sampled loop x+ = M x + Gamma u, M = Phi - Gamma K,
+    u an input added to the held command."""
+    A, B, K = channel_model(channel, qp, ctl)
+    Phi, Gam = discrete(A, B, rate)
+    return Phi - Gam @ K, Gam
+
+
 def stable(Phi, Gam, K, k=1.0):
     """The sampled loop x+ = (Phi - Gam k K) x with the complex or real factor k put into the
     broken actuator channel: spectral radius below 1."""
@@ -114,9 +122,7 @@ def modes(qp, rate=500.0, ctl=None, channels=CHANNELS):
     s = ln(z) / dt, as verify/gains/tuning.py measures vtolgen's; a real mode has damping 1)."""
     s = []
     for ch in channels:
-        A, B, K = channel_model(ch, qp, ctl)
-        Phi, Gam = discrete(A, B, rate)
-        s.append(s_plane(np.linalg.eigvals(Phi - Gam @ K), 1.0 / rate))
+        s.append(s_plane(np.linalg.eigvals(closed_loop(ch, qp, rate, ctl)[0]), 1.0 / rate))
     s = np.concatenate(s)
     s = s[np.isfinite(s)]
     return float(np.min(-s.real)), float(np.min(-s.real / np.abs(s)))
@@ -146,9 +152,7 @@ def noise_covariance(qp, inputs, horizon, rate=500.0, ctl=None):
         axis = POSITION_OF[ch]
         if axis is None:
             continue
-        A, B, K = channel_model(ch, qp, ctl)
-        Phi, Gam = discrete(A, B, rate)
-        M = Phi - Gam @ K
+        M, Gam = closed_loop(ch, qp, rate, ctl)
         x = Gam[:, 0] * float(np.linalg.norm(inputs[i]))
         for _ in range(int(round(horizon * rate))):
             P[axis, axis] += float(x[0] ** 2)

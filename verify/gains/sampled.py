@@ -467,13 +467,20 @@ def analyze(cfg, model, dist=None, with_margins=True):
     return out
 
 
+def discrete_loop(cfg, model, dist=None):
+    """The Discrete loop of cfg under `model`, linearized at the hover of open_loop_blocks
+    (dist: its disturbance, default the config's), with the continuous analysis' neutral
+    basis and weak-mode count."""
+    B = open_loop_blocks(cfg, dist)
+    cm = L.modes(continuous_matrix(B), L.state_scales(cfg))
+    return Discrete(B, model, cm["null_basis"], cm["n_weak"])
+
+
 def discrete_response(cfg, model, x0_plant, steps, dist=None):
     """The linear prediction of the sampled loop from a perturbation of the plant state
     (12 chart numbers; actuators at their hover value, estimates converged, empty delay
     line), [steps + 1 x 12] at the samples."""
-    B = open_loop_blocks(cfg, dist)
-    cm = L.modes(continuous_matrix(B), L.state_scales(cfg))
-    disc = Discrete(B, model, cm["null_basis"], cm["n_weak"])
+    disc = discrete_loop(cfg, model, dist)
     M = disc.matrix()
     X = np.zeros(disc.n)
     X[:N_PLANT] = x0_plant
