@@ -238,7 +238,8 @@ def test_tune_report_with_a_loop_model_is_json():
 
 def test_tune_limits_take_the_margin_options_and_refuse_bad_ones(tmp_path, capsys):
     """--min-gain-margin / --min-phase-margin set the sampled-loop robustness the tuner keeps
-    (defaults x2 and 30 deg); bad values, margins without a loop model, and a thrust limit
+    (defaults x2 and 30 deg), --min-damping the smallest damping ratio (default 0.3); bad
+    values, margins without a loop model, and a thrust limit
     that is not a positive number are refused with the option named."""
     import argparse
     from vtolgen.commands import gains as cmd
@@ -250,13 +251,17 @@ def test_tune_limits_take_the_margin_options_and_refuse_bad_ones(tmp_path, capsy
 
     cf = config_mod.load(CONFIGS / "crazyflie.toml")
     lim = cmd.tune_limits(cf, args_of())
-    assert (lim.min_gain_margin, lim.min_phase_margin_deg) == (2.0, 30.0)
-    lim = cmd.tune_limits(cf, args_of("--min-gain-margin", "1.5", "--min-phase-margin", "20"))
-    assert (lim.min_gain_margin, lim.min_phase_margin_deg) == (1.5, 20.0)
+    assert (lim.min_gain_margin, lim.min_phase_margin_deg, lim.min_damping) == (2.0, 30.0, 0.3)
+    lim = cmd.tune_limits(cf, args_of("--min-gain-margin", "1.5", "--min-phase-margin", "20",
+                                      "--min-damping", "0.134"))
+    assert (lim.min_gain_margin, lim.min_phase_margin_deg, lim.min_damping) == (1.5, 20.0, 0.134)
     for bad, msg in ((["--min-gain-margin", "1"], "--min-gain-margin: expected a factor > 1"),
                      (["--min-gain-margin", "nan"], "--min-gain-margin: expected"),
                      (["--min-phase-margin", "90"], "--min-phase-margin: expected degrees"),
-                     (["--min-phase-margin", "-1"], "--min-phase-margin: expected degrees")):
+                     (["--min-phase-margin", "-1"], "--min-phase-margin: expected degrees"),
+                     (["--min-damping", "1"], "--min-damping: expected a damping ratio"),
+                     (["--min-damping", "-0.1"], "--min-damping: expected a damping ratio"),
+                     (["--min-damping", "nan"], "--min-damping: expected a damping ratio")):
         with pytest.raises(cmd.OptionError, match=msg):
             cmd.tune_limits(cf, args_of(*bad))
     with pytest.raises(cmd.OptionError, match="margins are those of the sampled loop"):

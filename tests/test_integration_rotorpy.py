@@ -309,22 +309,23 @@ def test_length_unit_option_in_rotorpy():
         F.make_controller("se3", F.vehicle_params("crazyflie"), cfg, length_unit=0.5)
 
 
-def test_length_unit_report_table_and_refusals():
+def test_length_unit_report_table_and_refusals(capsys):
     """report --length-unit: the tuning line says the unit, the limits and what binds; one row
     per scenario, the feedforward column the plain law off the circle; a bad unit or limit is
-    refused by the command line (exit 2) before anything is tuned or flown."""
+    refused by the command line (exit 2) before anything is tuned or flown, and so are the
+    limits without --length-unit (they would be ignored)."""
     from vtolgen.integrations.rotorpy import report as R
     summary = {"vehicle": "hummingbird", "length_unit": 0.3, "time_constant": 0.414,
                "feasible": True, "binding": {"59": ["kp up", "kv up"]},
                "gains_small_signal": {"kp": 8.955}, "peak_thrust": 5.49, "max_thrust": 47.68,
-               "min_gain_margin": 2.0, "min_phase_margin_deg": 30.0}
+               "min_gain_margin": 2.0, "min_phase_margin_deg": 30.0, "min_damping": 0.3}
     res = [{"scenario": s, "controller": k,
             "metrics": {"err_10s_m": 4.4e-9, "err_final_m": 8.8e-17, "time_to_1cm_s": 4.5,
                         "saturated_samples_after_1s": 0}}
            for s in F.SCENARIOS for k in ("vtolgen", "vtolgen-drag-model", "se3")]
     lines = R.unit_table(summary, res, 30.0).splitlines()
     assert "length unit c = 0.3 m" in lines[0] and "binding: 59 (kp up, kv up)" in lines[0]
-    assert "thrust <= 47.68 N, margins x2 / 30 deg" in lines[0] and "kp 8.955" in lines[0]
+    assert "thrust <= 47.68 N, margins x2 / 30 deg, damping >= 0.3" in lines[0] and "kp 8.955" in lines[0]
     assert len(lines) == 4 + len(F.SCENARIOS)
     far = next(x for x in lines if "2 m away" in x)
     assert "= vtolgen (r' = 0)" in far and far.count("4.4e-09 m / 8.8e-17 m / 4.5 s") == 3
@@ -332,10 +333,13 @@ def test_length_unit_report_table_and_refusals():
     assert "not flown" in next(x for x in lines if "circle" in x)
     for bad in (["--length-unit", "0"], ["--length-unit", "nan"],
                 ["--length-unit", "0.3", "--max-thrust", "-1"],
-                ["--length-unit", "0.3", "--min-gain-margin", "1"]):
+                ["--length-unit", "0.3", "--min-gain-margin", "1"],
+                ["--length-unit", "0.3", "--min-damping", "1"],
+                ["--min-damping", "0.2"], ["--floor", "--max-thrust", "1"]):
         with pytest.raises(SystemExit) as e:
             R.main(bad)
         assert e.value.code == 2
+    assert "only with --length-unit" in capsys.readouterr().err
 
 
 def readme_rotorpy_example():

@@ -15,7 +15,7 @@ rotorpy markers) and docs/img/.
     python -m vtolgen.integrations.rotorpy.report --floor [--vehicle V] [--rotor-noise SIGMA]
         [--rotor-scale S] [--out out/rotorpy]
     python -m vtolgen.integrations.rotorpy.report --length-unit C [--vehicle V]
-        [--max-thrust N] [--min-gain-margin K] [--min-phase-margin DEG]
+        [--max-thrust N] [--min-gain-margin K] [--min-phase-margin DEG] [--min-damping Z]
     python -m vtolgen.integrations.rotorpy.report --margins [--vehicle V] [--out out/rotorpy]
 
 --floor flies a vehicle's far start (the Hummingbird's by default) on until the errors stop
@@ -222,7 +222,7 @@ def run_unit(vehicle, c, lim, duration, jobs, seed=0):
                "feasible": best.feasible, "gains_small_signal": best.gains,
                "peak_thrust": peak_thrust, "peak_torque": peak_torque.tolist(),
                "max_thrust": lim.max_thrust, "min_gain_margin": lim.min_gain_margin,
-               "min_phase_margin_deg": lim.min_phase_margin_deg}
+               "min_phase_margin_deg": lim.min_phase_margin_deg, "min_damping": lim.min_damping}
     work = []
     for s in F.SCENARIOS:
         kinds = ["vtolgen", "vtolgen-drag-model"] + (["vtolgen-drag"] if s == "circle-drag" else [])
@@ -238,7 +238,8 @@ def unit_table(summary, results, duration):
     binds = "; ".join(f"{k} ({', '.join(v)})" for k, v in s["binding"].items()) or "none"
     head = (f"{s['vehicle']}, length unit c = {s['length_unit']:g} m (extension: saturation "
             f"widths c m and c m/s), re-tuned with thrust <= {s['max_thrust']:.4g} N, margins "
-            f"x{s['min_gain_margin']:g} / {s['min_phase_margin_deg']:g} deg: slowest time "
+            f"x{s['min_gain_margin']:g} / {s['min_phase_margin_deg']:g} deg, damping >= "
+            f"{s['min_damping']:g}: slowest time "
             f"constant {s['time_constant']:.4g} s ({'feasible' if s['feasible'] else 'NOT feasible'}"
             f"; binding: {binds}"
             f"), manoeuvre peak thrust {s['peak_thrust']:.4g} N; gains in the unit c "
@@ -386,6 +387,11 @@ def main(argv=None):
         p.error("--floor, --length-unit and --margins: one at a time")
     if a.vehicle is not None and a.length_unit is None and not (a.floor or a.margins):
         p.error("--vehicle: only with --length-unit, --floor or --margins")
+    given = [f"--{n.replace('_', '-')}" for n in ("max_thrust", "min_gain_margin",
+                                                  "min_phase_margin", "min_damping")
+             if getattr(a, n) is not None]
+    if given and a.length_unit is None:
+        p.error(f"{', '.join(given)}: only with --length-unit (the limits of its re-tuning)")
     if a.rotor_noise is not None and not a.floor:
         p.error("--rotor-noise: only with --floor")
     if a.rotor_noise is not None and not (np.isfinite(a.rotor_noise) and a.rotor_noise > 0):
@@ -410,7 +416,7 @@ def main(argv=None):
         try:
             c = check_unit(a.length_unit, "--length-unit")
             lim = Limits.default_for(config_mod.load(CONFIGS / f"{vehicle}.toml")).with_options(
-                a.max_thrust, a.min_gain_margin, a.min_phase_margin)
+                a.max_thrust, a.min_gain_margin, a.min_phase_margin, a.min_damping)
         except ValueError as e:
             p.error(str(e))
         summary, res = run_unit(vehicle, c, lim, a.duration, a.jobs)

@@ -176,7 +176,7 @@ def check_max_thrust(x):
 
 def add_limit_options(parser, scope, thrust_use=None):
     """The options Limits.with_options reads (--max-thrust, --min-gain-margin,
-    --min-phase-margin): one definition for every front-end that tunes. scope: when they
+    --min-phase-margin, --min-damping): one definition for every front-end that tunes. scope: when they
     apply, the first words of each help ("with --tune"); thrust_use: what --max-thrust does
     there when it is more than the search's limit."""
     use = thrust_use or f"{scope}: the search's thrust limit"
@@ -190,6 +190,9 @@ def add_limit_options(parser, scope, thrust_use=None):
     parser.add_argument("--min-phase-margin", type=float, metavar="DEG",
                         help=f"{scope} and a loop model: every channel stays stable with DEG of "
                              f"extra phase lag (default 30; 0 <= DEG < 90)")
+    parser.add_argument("--min-damping", type=float, metavar="Z",
+                        help=f"{scope}: the smallest damping ratio of every mode (default 0.3; "
+                             f"0 <= Z < 1)")
 
 
 @dataclass
@@ -206,12 +209,19 @@ class Limits:
     drag: tuple = None                # objective "drag-circle": the drag diagonal, 1/s
     min_decay: float = 0.3            # with drag: the slowest decay rate kept, 1/s
 
-    def with_options(self, max_thrust=None, min_gain_margin=None, min_phase_margin_deg=None):
-        """A copy with the user's thrust limit and sampled-loop margins (None keeps the value);
-        a bad value is refused with ValueError naming the front-ends' option."""
+    def with_options(self, max_thrust=None, min_gain_margin=None, min_phase_margin_deg=None,
+                     min_damping=None):
+        """A copy with the user's thrust limit, sampled-loop margins and smallest damping ratio
+        (None keeps the value); a bad value is refused with ValueError naming the front-ends'
+        option."""
         out = dataclasses.replace(self)
         if max_thrust is not None:
             out.max_thrust = check_max_thrust(max_thrust)
+        if min_damping is not None:
+            if not (math.isfinite(min_damping) and 0 <= min_damping < 1):
+                raise ValueError(f"--min-damping: expected a damping ratio, 0 <= Z < 1, got "
+                                 f"{min_damping:g}")
+            out.min_damping = float(min_damping)
         for name, val, ok, what in (
                 ("--min-gain-margin", min_gain_margin, lambda x: x > 1, "a factor > 1"),
                 ("--min-phase-margin", min_phase_margin_deg, lambda x: 0 <= x < 90,

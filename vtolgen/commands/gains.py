@@ -364,7 +364,8 @@ def tune_limits(cfg, args):
     if lim.loop is not None and args.max_rate is None:
         lim.max_rate = None
     try:
-        lim = lim.with_options(args.max_thrust, args.min_gain_margin, args.min_phase_margin)
+        lim = lim.with_options(args.max_thrust, args.min_gain_margin, args.min_phase_margin,
+                               args.min_damping)
     except ValueError as e:
         raise OptionError(str(e)) from None
     if args.max_rate is not None:
