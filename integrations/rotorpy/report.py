@@ -107,6 +107,8 @@ def floor_table(res, rotor_noise=None):
     with rotor_noise (rad/s) also the linear prediction of the tail's median under that noise
     (rotor_noise.position_covariance at the flight's end)."""
     pred = rotor_noise is not None
+    if pred:
+        from .rotor_noise import median_norm, position_covariance
     rows = ["| vehicle, scenario | controller | flight | stays below 1e-15 m after | then: min / median / max "
             f"| last {FLOOR_LAST:.0f} s: min / median / max |" +
             (" predicted median (linear) |" if pred else ""),
@@ -121,7 +123,6 @@ def floor_table(res, rotor_noise=None):
                f"{r['metrics']['t_end']:.0f} s | {after} | {last.min():.2g} / "
                f"{np.median(last):.2g} / {last.max():.2g} m |")
         if pred:
-            from .rotor_noise import median_norm, position_covariance
             P = position_covariance(r["vehicle"], r["controller"], rotor_noise,
                                     horizon=float(t[-1]))
             row += f" {median_norm(P):.2g} m |"
@@ -343,7 +344,7 @@ def update_docs(md, img_src):
 
 
 def main(argv=None):
-    from vtolgen.verify.gains.tuning import add_limit_options
+    from vtolgen.verify.gains.tuning import LIMIT_OPTIONS, add_limit_options, limit_options
     p = argparse.ArgumentParser(prog="python -m vtolgen.integrations.rotorpy.report",
                                 description=__doc__.split("\n\n")[0])
     p.add_argument("--out", default="out/rotorpy")
@@ -387,9 +388,8 @@ def main(argv=None):
         p.error("--floor, --length-unit and --margins: one at a time")
     if a.vehicle is not None and a.length_unit is None and not (a.floor or a.margins):
         p.error("--vehicle: only with --length-unit, --floor or --margins")
-    given = [f"--{n.replace('_', '-')}" for n in ("max_thrust", "min_gain_margin",
-                                                  "min_phase_margin", "min_damping")
-             if getattr(a, n) is not None]
+    given = [f"--{n.replace('_', '-')}" for n, v in zip(LIMIT_OPTIONS, limit_options(a))
+             if v is not None]
     if given and a.length_unit is None:
         p.error(f"{', '.join(given)}: only with --length-unit (the limits of its re-tuning)")
     if a.rotor_noise is not None and not a.floor:
@@ -416,7 +416,7 @@ def main(argv=None):
         try:
             c = check_unit(a.length_unit, "--length-unit")
             lim = Limits.default_for(config_mod.load(CONFIGS / f"{vehicle}.toml")).with_options(
-                a.max_thrust, a.min_gain_margin, a.min_phase_margin, a.min_damping)
+                *limit_options(a))
         except ValueError as e:
             p.error(str(e))
         summary, res = run_unit(vehicle, c, lim, a.duration, a.jobs)

@@ -193,22 +193,19 @@ def probe(vehicle, max_thrust=None, step=PROBE_STEP, sigma=SIGMA, horizon=60.0):
     rate, the predicted median |p| under rotor noise relative to the preset's); in the
     preset's length unit when it has one, as tune_in_length_unit tunes.
     max_thrust: the tuner's --max-thrust (the Crazyflie preset needs 0.575 N)."""
-    from vtolgen.derive import units
     from vtolgen.verify.gains import tuning as T
     if not (math.isfinite(step) and step > 1):
         raise ValueError(f"step: expected a factor > 1, got {step!r}")
     cfg = config_mod.load(CONFIGS / f"{vehicle}.toml")
     c = float(getattr(cfg, "saturation_width", 1.0) or 1.0)
-    # the tuner works in the preset's length unit (tune_in_length_unit): limits and gains there
-    cu = units.in_length_unit(cfg, c) if c != 1.0 else cfg
-    if c != 1.0:
-        cu.saturation_width = 1.0
+    # the tuner works in the preset's length unit (tune_in_length_unit): limits and gains
+    # there; flown(g): the SI config that flies gains g of the unit c
     lim = T.Limits.default_for(cfg).with_options(max_thrust=max_thrust)
-    lim = lim.in_length_unit(c) if c != 1.0 else lim
-
-    def flown(g):                    # the SI config that flies gains g of the unit c
-        return (units.with_saturation_width(cfg, T.config_with(cu, g), c) if c != 1.0
-                else T.config_with(cfg, g))
+    if c != 1.0:
+        cu, flown = T.length_unit_problem(cfg, c)
+        lim = lim.in_length_unit(c)
+    else:
+        cu, flown = cfg, (lambda g: T.config_with(cfg, g))
     g0 = T.gains_of(cu)
     base = T.evaluate(cu, g0, "practical", lim)
     if not base.feasible:

@@ -174,11 +174,21 @@ def check_max_thrust(x):
     return float(x)
 
 
+# the dest names of add_limit_options, in the order of Limits.with_options' arguments
+LIMIT_OPTIONS = ("max_thrust", "min_gain_margin", "min_phase_margin", "min_damping")
+
+
+def limit_options(args):
+    """The values add_limit_options' options parsed into `args`, for Limits.with_options."""
+    return tuple(getattr(args, n) for n in LIMIT_OPTIONS)
+
+
 def add_limit_options(parser, scope, thrust_use=None):
     """The options Limits.with_options reads (--max-thrust, --min-gain-margin,
-    --min-phase-margin, --min-damping): one definition for every front-end that tunes. scope: when they
-    apply, the first words of each help ("with --tune"); thrust_use: what --max-thrust does
-    there when it is more than the search's limit."""
+    --min-phase-margin, --min-damping): one definition for every front-end that tunes. scope:
+    when they apply, the first words of each help ("with --tune"); thrust_use: what
+    --max-thrust does there when it is more than the search's limit. Their dest names are
+    LIMIT_OPTIONS."""
     use = thrust_use or f"{scope}: the search's thrust limit"
     parser.add_argument("--max-thrust", type=float, metavar="N",
                         help=f"{use}, N (the search's default: the motor box of "
@@ -217,26 +227,21 @@ class Limits:
         out = dataclasses.replace(self)
         if max_thrust is not None:
             out.max_thrust = check_max_thrust(max_thrust)
-        if min_damping is not None:
-            if not (math.isfinite(min_damping) and 0 <= min_damping < 1):
-                raise ValueError(f"--min-damping: expected a damping ratio, 0 <= Z < 1, got "
-                                 f"{min_damping:g}")
-            out.min_damping = float(min_damping)
-        for name, val, ok, what in (
-                ("--min-gain-margin", min_gain_margin, lambda x: x > 1, "a factor > 1"),
-                ("--min-phase-margin", min_phase_margin_deg, lambda x: 0 <= x < 90,
-                 "degrees, 0 <= DEG < 90")):
+        for name, field, val, ok, what, of_loop in (
+                ("--min-gain-margin", "min_gain_margin", min_gain_margin, lambda x: x > 1,
+                 "a factor > 1", True),
+                ("--min-phase-margin", "min_phase_margin_deg", min_phase_margin_deg,
+                 lambda x: 0 <= x < 90, "degrees, 0 <= DEG < 90", True),
+                ("--min-damping", "min_damping", min_damping, lambda x: 0 <= x < 1,
+                 "a damping ratio, 0 <= Z < 1", False)):
             if val is None:
                 continue
             if not (math.isfinite(val) and ok(val)):
                 raise ValueError(f"{name}: expected {what}, got {val:g}")
-            if self.loop is None:
+            if of_loop and self.loop is None:
                 raise ValueError(f"{name}: the margins are those of the sampled loop; give a "
                                  f"control rate ([runtime] rate_hz or --rate)")
-        if min_gain_margin is not None:
-            out.min_gain_margin = float(min_gain_margin)
-        if min_phase_margin_deg is not None:
-            out.min_phase_margin_deg = float(min_phase_margin_deg)
+            setattr(out, field, float(val))
         return out
 
     def in_length_unit(self, c):
@@ -592,6 +597,15 @@ def binding_limits(cfg, best, mode, limits, step=0.1, free=FREE):
 
 # --- the length-unit extension ---------------------------------------------------------------
 
+def length_unit_problem(cfg, c):
+    """(cu, in_si): the search's problem in a length unit of c metres (derive/units.py):
+    cfg (SI) converted, with saturation widths 1 in that unit (c m and c m/s), and the map
+    from gains there to the SI config that flies them ([gains] saturation_width = c)."""
+    cu = units.in_length_unit(cfg, c)
+    cu.saturation_width = 1.0
+    return cu, lambda g: units.with_saturation_width(cfg, config_with(cu, g), c)
+
+
 def tune_in_length_unit(cfg, c, limits, **kw):
     """The search run in a length unit of c metres (derive/units.py: the saturation widths c,
     the extension): cfg (SI) and limits (SI) converted, `tune` there (its manoeuvre still
@@ -601,9 +615,8 @@ def tune_in_length_unit(cfg, c, limits, **kw):
     [gains] saturation_width = c (whatever width cfg had), so every front-end flies it in
     that unit."""
     c = units.check_unit(c)
-    cu = units.in_length_unit(cfg, c)
-    cu.saturation_width = 1.0
+    cu, in_si = length_unit_problem(cfg, c)
     best, _, _ = tune(cu, limits=limits.in_length_unit(c), **kw)
-    tuned = units.with_saturation_width(cfg, config_with(cu, best.gains), c)
+    tuned = in_si(best.gains)
     return (tuned, best, 1.0 / best.sigma, best.peak_thrust * c,
             np.asarray(best.peak_torque) * c ** 2)

@@ -357,15 +357,14 @@ def binding_report(bind):
 def tune_limits(cfg, args):
     """The limits --tune keeps: the config's (tuning.Limits.default_for) with the options
     given; a bad option value is refused with the option named (OptionError)."""
-    from vtolgen.verify.gains.tuning import Limits
+    from vtolgen.verify.gains.tuning import Limits, limit_options
     lim = Limits.default_for(cfg)
     model = loop_model(cfg, args)
     lim.loop = model if model.rate is not None else None
     if lim.loop is not None and args.max_rate is None:
         lim.max_rate = None
     try:
-        lim = lim.with_options(args.max_thrust, args.min_gain_margin, args.min_phase_margin,
-                               args.min_damping)
+        lim = lim.with_options(*limit_options(args))
     except ValueError as e:
         raise OptionError(str(e)) from None
     if args.max_rate is not None:
