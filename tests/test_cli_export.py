@@ -82,15 +82,21 @@ def roundtrip(tmp_path, cfg_path, precision):
     return hdr, compile_and_run(tmp_path, PROGRAM, precision)
 
 
-@pytest.mark.parametrize("precision", ["double", "float"])
-@pytest.mark.parametrize("limits", [False, True])
-def test_roundtrip_bit_for_bit(tmp_path, precision, limits):
+def default_config(tmp_path, limits):
+    """configs/default.toml written to tmp_path (with the motor model's limits when `limits`):
+    its path and the loaded config."""
     text = DEFAULT_CONFIG.read_text()
     if limits:
         text = text.replace("\n[gains]", MOTORS + "\n[gains]", 1)
     cfg_path = tmp_path / "c.toml"
     cfg_path.write_text(text)
-    cfg = config_mod.load(cfg_path)
+    return cfg_path, config_mod.load(cfg_path)
+
+
+@pytest.mark.parametrize("precision", ["double", "float"])
+@pytest.mark.parametrize("limits", [False, True])
+def test_roundtrip_bit_for_bit(tmp_path, precision, limits):
+    cfg_path, cfg = default_config(tmp_path, limits)
     hdr, out = roundtrip(tmp_path, cfg_path, precision)
     assert out[0] == "status OK"
     got = np.array([float.fromhex(v) for v in out[1:1 + RT_PARAMS_SIZE]])
@@ -143,12 +149,7 @@ def test_bad_config_is_named(tmp_path):
 def test_function_form_writes_the_macro_numbers(tmp_path, limits):
     """`--function NAME [--plant]`: the same literals, in the same struct order, as
     VTOLGEN_EXPORT_RT_PARAMS (one writer), and NAME_plant only with --plant."""
-    text = DEFAULT_CONFIG.read_text()
-    if limits:
-        text = text.replace("\n[gains]", MOTORS + "\n[gains]", 1)
-    cfg_path = tmp_path / "c.toml"
-    cfg_path.write_text(text)
-    cfg = config_mod.load(cfg_path)
+    cfg_path, cfg = default_config(tmp_path, limits)
     macro, fn = tmp_path / "macro.h", tmp_path / "fn.h"
     assert run_export("--config", str(cfg_path), "--out", str(macro)).returncode == 0
     res = run_export("--config", str(cfg_path), "--out", str(fn), "--function", "my_params")

@@ -214,6 +214,61 @@ def test_report_table_marks_each_controller_and_saturation():
     assert circle.count("20 cm / 3 mm / 7.0 s") == 3 and circle.endswith("| 0 / 0 / 0 / 0 |")
 
 
+def test_report_targets_are_decided_by_the_metrics():
+    """report.targets: each target of the comparison judged per vtolgen column from the
+    flights' own metrics (the feedforward off the circle by the plain law's flight), a target
+    missed marked "no" with its number, and a vehicle with a flight missing or stopped early
+    not judged at all."""
+    from vtolgen.integrations.rotorpy import report as R
+
+    def metrics(v, s, c):
+        m = {"err_10s_m": 1e-3, "err_final_m": 1e-12, "time_to_1cm_s": 7.0,
+             "saturated_samples_after_1s": 0, "completed": True, "t_end": 30.0}
+        if c == "se3":
+            m.update(err_final_m={"hover-force": 0.04, "circle-drag": 0.0125,
+                                  "far-start": 1e-15}[s], time_to_1cm_s=None)
+        if (s, c) == ("circle-drag", "vtolgen"):
+            m.update(err_final_m=0.187)                     # the paper's law on the circle
+        if (s, c) == ("hover-force", "vtolgen-drag-model"):
+            m.update(time_to_1cm_s=10.5, err_final_m=2e-3)  # late, and above 1 mm
+        if (v, s, c) == ("hummingbird", "far-start", "vtolgen"):
+            m.update(saturated_samples_after_1s=3)
+        return m
+
+    res = [{"vehicle": v, "scenario": s, "controller": c, "metrics": metrics(v, s, c),
+            "exit": "done"} for v, s, c, _ in R.jobs_of(30.0)]
+    rows = {tuple(x.split(" | ")[:2]): x.split(" | ")[2:]
+            for x in R.targets(res, 30.0).splitlines()[2:]}
+    assert len(rows) == 5 * len(R.VEHICLES)
+    cf = {k[1]: [c.split(":")[0].strip("* |") for c in v] for k, v in rows.items()
+          if k[0] == "| crazyflie"}
+    assert cf["hover, constant force + lever torque: below 1 cm within 10 s"] == ["yes", "yes", "no"]
+    assert cf["hover: below 1 mm at 30 s"] == ["yes", "yes", "no"]
+    assert cf["circle: error at 30 s below SE3Control's"] == ["no", "yes", "yes"]
+    # 1e-12 m against SE3Control's 1e-15 m: missed by every column
+    assert cf["start 2 m away: error at 30 s below SE3Control's"] == ["no", "no", "no"]
+    assert cf["no saturated sample after 1 s, in any scenario"] == ["yes", "yes", "yes"]
+    hb = {k[1]: v for k, v in rows.items() if k[0] == "| hummingbird"}
+    sat = hb["no saturated sample after 1 s, in any scenario"]
+    # the feedforward flies the plain law's far start, so it carries its saturated samples
+    assert sat[:2] == ["**no**: 3 samples", "**no**: 3 samples"] and sat[2].startswith("yes")
+    late = rows[("| crazyflie", "hover, constant force + lever torque: below 1 cm within 10 s")]
+    assert late[2].startswith("**no**: after 10.5 s")
+    assert any("18.7 cm against 12.5 mm" in c for c in
+               rows[("| crazyflie", "circle: error at 30 s below SE3Control's")])
+    # a flight missing, or stopped early: that vehicle is not judged
+    short = [dict(r, metrics=dict(r["metrics"], completed=False, t_end=2.5))
+             if (r["vehicle"], r["scenario"], r["controller"]) == ("hummingbird", "circle-drag",
+                                                                   "se3") else r for r in res]
+    gone = [r for r in res if (r["vehicle"], r["controller"]) != ("crazyflie", "vtolgen-drag")]
+    for bad, name, what in ((short, "hummingbird", "circle-drag se3"),
+                            (gone, "crazyflie", "circle-drag vtolgen-drag")):
+        lines = R.targets(bad, 30.0).splitlines()[2:]
+        assert sum(x.startswith(f"| {name} |") for x in lines) == 1
+        assert f"not judged: {what} not flown to the end" in next(
+            x for x in lines if x.startswith(f"| {name} |"))
+
+
 @pytest.mark.parametrize("vehicle", ["crazyflie", "hummingbird"])
 def test_comparison_flights_satisfy_the_presets_assumptions(vehicle):
     """Every reference and disturbance the comparison flies (flights.py, 30 s) stays inside the

@@ -52,6 +52,8 @@ from . import flights as F
 
 VEHICLES = ("crazyflie", "hummingbird")
 CONTROLLERS = ("vtolgen", "se3")
+# vtolgen's columns: the paper's law, the drag feedforward, the drag in the design model
+VTOLGEN = ("vtolgen", "vtolgen-drag", "vtolgen-drag-model")
 DOC = ROOT / "docs" / "simulation.md"
 IMG = "rotorpy-comparison.png"
 BEGIN = "<!-- rotorpy:begin (written by `make sim`) -->"
@@ -180,24 +182,13 @@ def margins_table(vehicle, results, duration, tuned=None):
                     f"x{max(x['gain_down'] for x in m):.3g} .. x{min(x['gain_up'] for x in m):.3g}"
                     f" | {min(x['phase_margin_deg'] for x in m):.1f} deg | {zeta:.3f} | "
                     f"{sigma:.3g} 1/s |")
-    by = {(r["scenario"], r["controller"]): r["metrics"] for r in results}
-    kinds = ("vtolgen", "vtolgen-drag", "vtolgen-drag-model", "se3", "se3-margins")
+    by = {(r["scenario"], r["controller"]): r for r in results}
     lines = head + ["", "| scenario | vtolgen (paper's law): error at 10 s / at %g s / below 1 cm "
                     "after | + drag feedforward | + drag in the design model | SE3Control as "
                     "shipped | SE3Control at the presets' limits | saturated samples after 1 s "
                     "|" % duration, "|---|---|---|---|---|---|---|"]
     for sc in F.SCENARIOS:
-        cells, sat = [], []
-        for k in kinds:
-            m = by.get((sc, k))
-            if m is None:
-                ff = k == "vtolgen-drag" and sc != "circle-drag"
-                cells.append("= vtolgen (r' = 0)" if ff else "not flown")
-                sat.append("=" if ff else "—")
-                continue
-            t1 = "—" if m["time_to_1cm_s"] is None else f"{m['time_to_1cm_s']:.1f} s"
-            cells.append(f"{_mm(m['err_10s_m'])} / {_mm(m['err_final_m'])} / {t1}")
-            sat.append(str(m["saturated_samples_after_1s"]))
+        cells, sat = _cells(sc, VTOLGEN + ("se3", "se3-margins"), lambda k: by.get((sc, k)))
         lines.append(f"| {LABEL[sc]} | {' | '.join(cells)} | {' / '.join(sat)} |")
     return "\n".join(lines)
 
@@ -245,23 +236,12 @@ def unit_table(summary, results, duration):
             f"; binding: {binds}"
             f"), manoeuvre peak thrust {s['peak_thrust']:.4g} N; gains in the unit c "
             f"(small-signal): {g}")
-    by = {(r["scenario"], r["controller"]): r["metrics"] for r in results}
-    kinds = ("vtolgen", "vtolgen-drag", "vtolgen-drag-model", "se3")
+    by = {(r["scenario"], r["controller"]): r for r in results}
     lines = [head, "", "| scenario | vtolgen in the unit c: error at 10 s / at %g s / below 1 cm "
              "after | + drag feedforward | + drag in the design model | rotorpy SE3Control | "
              "saturated samples after 1 s |" % duration, "|---|---|---|---|---|---|"]
     for sc in F.SCENARIOS:
-        cells, sat = [], []
-        for k in kinds:
-            m = by.get((sc, k))
-            if m is None:
-                ff = k == "vtolgen-drag" and sc != "circle-drag"   # the same law where r' = 0
-                cells.append("= vtolgen (r' = 0)" if ff else "not flown")
-                sat.append("=" if ff else "—")
-                continue
-            t1 = "—" if m["time_to_1cm_s"] is None else f"{m['time_to_1cm_s']:.1f} s"
-            cells.append(f"{_mm(m['err_10s_m'])} / {_mm(m['err_final_m'])} / {t1}")
-            sat.append(str(m["saturated_samples_after_1s"]))
+        cells, sat = _cells(sc, VTOLGEN + ("se3",), lambda k: by.get((sc, k)))
         lines.append(f"| {LABEL[sc]} | {' | '.join(cells)} | {' / '.join(sat)} |")
     return "\n".join(lines)
 
@@ -276,6 +256,33 @@ def _mm(x):
     return f"{1e3 * x:.3g} mm" if x < 0.1 else f"{100 * x:.3g} cm"
 
 
+def _flown_as(scen, kind):
+    """The flight that stands for `kind` in `scen`: off the circle the drag feedforward is the
+    plain law (r' = 0), flown once as "vtolgen"."""
+    return "vtolgen" if kind == "vtolgen-drag" and scen != "circle-drag" else kind
+
+
+def _cells(scen, kinds, get):
+    """The cells of one scenario's row, one per controller of `kinds`, and its saturation counts:
+    `get(kind)` gives a flight's result (None: not flown); the drag feedforward off the circle
+    is the plain law (r' = 0), marked instead of flown again."""
+    cells, sat = [], []
+    for k in kinds:
+        r = get(k)
+        if r is None:
+            ff = _flown_as(scen, k) != k
+            cells.append("= vtolgen (r' = 0)" if ff else "not flown")
+            sat.append("=" if ff else "—")
+            continue
+        m = r["metrics"]
+        t1 = "—" if m["time_to_1cm_s"] is None else f"{m['time_to_1cm_s']:.1f} s"
+        done = ("" if m.get("completed", True) else
+                f" (stopped at {m['t_end']:.1f} s: {r['exit']})")
+        cells.append(f"{_mm(m['err_10s_m'])} / {_mm(m['err_final_m'])} / {t1}{done}")
+        sat.append(str(m["saturated_samples_after_1s"]))
+    return cells, sat
+
+
 def table(results, duration):
     by = {(r["vehicle"], r["scenario"], r["controller"]): r for r in results}
     lines = ["| vehicle | scenario | vtolgen (paper's law): error at 10 s / at %g s / below 1 cm "
@@ -285,19 +292,79 @@ def table(results, duration):
              "|---|---|---|---|---|---|---|"]
     for v in VEHICLES:
         for s in F.SCENARIOS:
-            cells = []
-            sat = []
-            for c in ("vtolgen", "vtolgen-drag", "vtolgen-drag-model", "se3"):
-                if (v, s, c) not in by:
-                    cells.append("= vtolgen (r' = 0)" if c == "vtolgen-drag" else "not flown")
-                    sat.append("=" if c == "vtolgen-drag" else "—")
-                    continue
-                m = by[(v, s, c)]["metrics"]
-                t1 = "—" if m["time_to_1cm_s"] is None else f"{m['time_to_1cm_s']:.1f} s"
-                done = "" if m["completed"] else f" (stopped at {m['t_end']:.1f} s: {by[(v, s, c)]['exit']})"
-                cells.append(f"{_mm(m['err_10s_m'])} / {_mm(m['err_final_m'])} / {t1}{done}")
-                sat.append(str(m["saturated_samples_after_1s"]))
+            cells, sat = _cells(s, VTOLGEN + ("se3",), lambda k: by.get((v, s, k)))
             lines.append(f"| {v} | {LABEL[s]} | {' | '.join(cells)} | {' / '.join(sat)} |")
+    return "\n".join(lines)
+
+
+# The targets of the comparison, each decided from the flights' metrics by `targets`: the
+# hover with a constant force and lever torque below 1 cm within 10 s and below 1 mm at the end,
+# the circle and the far start each at a lower error than SE3Control at the end, and no
+# saturated sample after the first second in any scenario.
+HOVER_1CM_BY = 10.0   # s
+HOVER_END = 1e-3      # m
+
+
+def _target_rows(get, duration):
+    """(target, {vtolgen kind: (met, what decides it)}) for one vehicle; `get(scenario, kind)`
+    is a flight's metrics (the drag feedforward off the circle: the plain law's)."""
+    se3 = {s: get(s, "se3") for s in F.SCENARIOS}
+    rows = []
+
+    def row(name, test):
+        rows.append((name, {k: test(k) for k in VTOLGEN}))
+
+    def hover_by(k):
+        t = get("hover-force", k)["time_to_1cm_s"]
+        return (t is not None and t <= HOVER_1CM_BY,
+                "not within the flight" if t is None else f"after {t:.1f} s")
+
+    def hover_end(k):
+        e = get("hover-force", k)["err_final_m"]
+        return e < HOVER_END, _mm(e)
+
+    def below_se3(scen):
+        def test(k):
+            e, ref = get(scen, k)["err_final_m"], se3[scen]["err_final_m"]
+            return e < ref, f"{_mm(e)} against {_mm(ref)}"
+        return test
+
+    def unsaturated(k):
+        n = sum(get(s, k)["saturated_samples_after_1s"] for s in F.SCENARIOS)
+        return n == 0, f"{n} samples"
+
+    row(f"hover, constant force + lever torque: below 1 cm within {HOVER_1CM_BY:g} s", hover_by)
+    row(f"hover: below {_mm(HOVER_END)} at {duration:g} s", hover_end)
+    row(f"circle: error at {duration:g} s below SE3Control's", below_se3("circle-drag"))
+    row(f"start 2 m away: error at {duration:g} s below SE3Control's", below_se3("far-start"))
+    row("no saturated sample after 1 s, in any scenario", unsaturated)
+    return rows
+
+
+def targets(results, duration):
+    """Markdown: for each vehicle, each target of the comparison met ("yes") or not ("no") by
+    each vtolgen column, with the number that decides it; a flight that is missing or stopped
+    early is named instead of judged."""
+    by = {(r["vehicle"], r["scenario"], r["controller"]): r for r in results}
+    lines = ["| vehicle | target | vtolgen (paper's law) | + drag feedforward (extension) | "
+             "+ drag in the design model (extension) |", "|---|---|---|---|---|"]
+    for v in VEHICLES:
+        missing = []
+        for s in F.SCENARIOS:
+            for k in VTOLGEN + ("se3",):
+                kk = _flown_as(s, k)
+                r = by.get((v, s, kk))
+                if r is None or not r["metrics"].get("completed", True):
+                    missing.append(f"{s} {kk}")
+        if missing:
+            lines.append(f"| {v} | not judged: {', '.join(missing)} not flown to the end | | | |")
+            continue
+
+        def get(s, k):
+            return by[(v, s, _flown_as(s, k))]["metrics"]
+        for name, cells in _target_rows(get, duration):
+            lines.append(f"| {v} | {name} | " + " | ".join(
+                f"{'yes' if ok else '**no**'}: {what}" for ok, what in cells.values()) + " |")
     return "\n".join(lines)
 
 
@@ -456,7 +523,8 @@ def main(argv=None):
             p.error(f"--plot-only: cannot read {out / 'results.json'} ({e}); run without it first")
     else:
         res = run_all(a.duration, a.jobs)
-    md = table(res, a.duration)
+    md = (table(res, a.duration) + "\n\nThe comparison's targets, decided from the same "
+          "flights (`report.targets`):\n\n" + targets(res, a.duration))
     (out / "results.json").write_text(json.dumps(res) + "\n")
     (out / "comparison.md").write_text(md + "\n")
     plot(res, out / IMG)
