@@ -23,8 +23,8 @@ A flight stack flies the extension with the runtime as it is: the parameters con
 positions, velocities and the reference's derivatives divided by c on the way in, thrust
 multiplied by c and torque by c^2 on the way out; in C runtime/vtolgen_units.h does it (the
 same conversions as these, tests/test_derive_length_unit.py), here `in_length_unit` (the
-config, for the analysis and the tuner) and `LengthUnit` (the boundary: the binding's mu_d and
-the tests).
+config, for the analysis and the tuner) and `LengthUnit` (the boundary, for the tests and the
+Python stand-ins of the C).
 """
 import dataclasses
 import math

@@ -17,7 +17,8 @@
  *   vtolgen_units_step(&rt, c, &x_si, &ref_si, dt, &out_si)        each control period, or
  *   vtolgen_units_step_enu_flu(&rt, c, &x_enu, &ref_enu, dt, &cmd_flu, &out_si)
  *
- * with the same c everywhere, and the estimates through vtolgen_units_get/set_estimates.
+ * with the same c everywhere, the estimates through vtolgen_units_get/set_estimates and
+ * mu_d (35) through vtolgen_units_mu_d_35.
  * Every conversion is a division or product by c or c^2 of the quantities with a length:
  *   length exponent 1: positions, velocities, r..r'''', accelerations (g, delta_a, delta_r,
  *                      delta_rz, eps_alpha[0..1], theta1_hat, theta2_hat, mu_d, u_t, c_1),
@@ -82,6 +83,13 @@ vtolgen_rt_status vtolgen_units_get_estimates(const vtolgen_rt *self, vtolgen_re
                                               vtolgen_estimates *est);
 vtolgen_rt_status vtolgen_units_set_estimates(vtolgen_rt *self, vtolgen_real c,
                                               const vtolgen_estimates *est);
+
+/* vtolgen_rt_mu_d_35 with SI state, setpoint and mu_d (m/s^2) for a runtime in the unit c:
+ * the mu_d the step's singularity pre-check evaluates, in SI. ERR_NULL for a NULL pointer,
+ * ERR_LENGTH_UNIT for a bad c (mu_d untouched either way). */
+vtolgen_rt_status vtolgen_units_mu_d_35(const vtolgen_rt *self, vtolgen_real c,
+                                        const vtolgen_state *state,
+                                        const vtolgen_reference *setpoint, vtolgen_real mu_d[3]);
 
 #ifdef __cplusplus
 }

@@ -70,6 +70,10 @@ def test_the_unit_c_is_the_saturation_of_width_c(c):
         x, ref, est = random_point(rng, cfg)
         rt.estimates = lu.estimates_in(est)
         mu = c * rt.mu_d(lu.state_in(x), lu.reference_in(ref))
+        # the same through the C's own boundary (vtolgen_units_mu_d_35), SI in and out
+        rt_si = Runtime(cfg, length_unit=c)
+        rt_si.estimates = est
+        assert np.array_equal(rt_si.mu_d(x, ref), mu)
         pt, vt = x[0:3] - ref[0:3], x[3:6] - ref[3:6]
         want = ref[6:9] - est[0:3] - K_p @ (c * z(pt / c)) - K_v * (c * z(vt / c))
         worst = max(worst, np.max(np.abs(mu - want)) / np.max(np.abs(want)))

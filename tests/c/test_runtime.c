@@ -702,11 +702,15 @@ static void test_units(tio_counts *c)
     vtolgen_units_set_estimates(&half, hc, &e);
     vtolgen_units_get_estimates(&half, hc, &got);
     {
+      /* vtolgen_units_mu_d_35 is the runtime's own (35) between the unit's conversions */
       vtolgen_state xs = x;
       vtolgen_reference rs = ref;
+      vtolgen_real mu_c[3];
       vtolgen_units_state_in(hc, xs.p, xs.v);
       vtolgen_units_reference_in(hc, &rs);
-      vtolgen_rt_mu_d_35(&half, &xs, &rs, mu);
+      vtolgen_rt_mu_d_35(&half, &xs, &rs, mu_c);
+      ok_mu &= vtolgen_units_mu_d_35(&half, hc, &x, &ref, mu) == VTOLGEN_RT_OK;
+      for (j = 0; j < 3; ++j) ok_mu &= mu[j] == hc * mu_c[j];
     }
     for (j = 0; j < 3; ++j) {
       pt[j] = (x.p[j] - ref.r[j]) / hc;
@@ -722,11 +726,19 @@ static void test_units(tio_counts *c)
       vtolgen_real want = ref.r_d2[j] - got.theta1[j]
                           - (si.par.K_p[j][0] * zp[0] + si.par.K_p[j][1] * zp[1] + si.par.K_p[j][2] * zp[2])
                           - si.par.K_v * zv[j];
-      ok_mu &= VTOLGEN_FABS(hc * mu[j] - want) <= TOL * (ONE + VTOLGEN_FABS(want));
+      ok_mu &= VTOLGEN_FABS(mu[j] - want) <= TOL * (ONE + VTOLGEN_FABS(want));
     }
   }
   tio_check(c, ok_one, "units", "c = 1: vtolgen_units_step is vtolgen_rt_step, bit for bit");
-  tio_check(c, ok_mu, "units", "c = 1/2: mu_d is the saturation of width c");
+  tio_check(c, ok_mu, "units", "c = 1/2: mu_d (vtolgen_units_mu_d_35, SI) is the saturation of width c");
+  {
+    vtolgen_real keep[3] = {ONE, ONE, ONE};
+    tio_check(c, vtolgen_units_mu_d_35(&half, (vtolgen_real)NAN, &x, &ref, keep) == VTOLGEN_RT_ERR_LENGTH_UNIT
+              && vtolgen_units_mu_d_35(&half, hc, NULL, &ref, keep) == VTOLGEN_RT_ERR_NULL
+              && vtolgen_units_mu_d_35(NULL, hc, &x, &ref, keep) == VTOLGEN_RT_ERR_NULL
+              && keep[0] == ONE && keep[1] == ONE && keep[2] == ONE,
+              "units", "vtolgen_units_mu_d_35 refuses a bad unit or a NULL, mu_d untouched");
+  }
   vtolgen_units_get_estimates(&half, hc, &before);
   tio_check(c, vtolgen_units_step(&half, (vtolgen_real)NAN, &x, &ref, VTOLGEN_R(0.002), &a)
             == VTOLGEN_RT_ERR_LENGTH_UNIT, "units", "a bad unit refused");

@@ -253,16 +253,17 @@ class Runtime:
         return self.status_name(st), cmd.astype(np.float64), self._out.astype(np.float64)
 
     def mu_d(self, state, setpoint):
-        """(35) as the step's singularity pre-check evaluates it."""
+        """(35) as the step's singularity pre-check evaluates it, in SI (with a length unit
+        through vtolgen_units_mu_d_35)."""
         x = self._c(state, chain.STATE.size, chain.STATE)
         ref = self._c(setpoint, chain.REFERENCE.size, chain.REFERENCE)
         mu = np.zeros(3, self.dtype)
-        if self.unit is not None:    # the length unit: scaled in and out as vtolgen_units_*
-            lu = units.LengthUnit(self.unit)
-            x = self._c(lu.state_in(x), chain.STATE.size)
-            ref = self._c(lu.reference_in(ref), chain.REFERENCE.size)
-        self._check(self.lib.vtolgen_rt_mu_d_35(self._obj, x, ref, mu), "vtolgen_rt_mu_d_35")
-        return mu.astype(np.float64) * (1.0 if self.unit is None else self.unit)
+        if self.unit is None:
+            self._check(self.lib.vtolgen_rt_mu_d_35(self._obj, x, ref, mu), "vtolgen_rt_mu_d_35")
+        else:    # the length unit: SI in and out (vtolgen_units.h)
+            self._check(self.lib.vtolgen_units_mu_d_35(self._obj, self.dtype(self.unit), x, ref,
+                                                       mu), "vtolgen_units_mu_d_35")
+        return mu.astype(np.float64)
 
     @property
     def estimates(self):
@@ -332,6 +333,8 @@ def _load(precision, generated=None):
         lib.vtolgen_rt_set_estimates.restype = ctypes.c_int
         lib.vtolgen_rt_mu_d_35.argtypes = [obj, arr, arr, arr]
         lib.vtolgen_rt_mu_d_35.restype = ctypes.c_int
+        lib.vtolgen_units_mu_d_35.argtypes = [obj, real, arr, arr, arr]
+        lib.vtolgen_units_mu_d_35.restype = ctypes.c_int
         lib.vtolgen_rt_mu_d3_bar.argtypes, lib.vtolgen_rt_mu_d3_bar.restype = [arr], real
         lib.vtolgen_rt_saturation.argtypes = [obj]
         lib.vtolgen_rt_saturation.restype = ctypes.c_uint
