@@ -196,7 +196,6 @@ vtolgen_rt_status vtolgen_units_mu_d_35(const vtolgen_rt *self, vtolgen_real c,
 {
   vtolgen_state x;
   vtolgen_reference ref;
-  vtolgen_real mu[3];
   vtolgen_rt_status st;
   if (!self || !state || !setpoint || !mu_d) return VTOLGEN_RT_ERR_NULL;
   if (vtolgen_units_check(c) != VTOLGEN_RT_OK) return VTOLGEN_RT_ERR_LENGTH_UNIT;
@@ -204,11 +203,7 @@ vtolgen_rt_status vtolgen_units_mu_d_35(const vtolgen_rt *self, vtolgen_real c,
   ref = *setpoint;
   vtolgen_units_state_in(c, x.p, x.v);
   vtolgen_units_reference_in(c, &ref);
-  st = vtolgen_rt_mu_d_35(self, &x, &ref, mu);
-  if (st != VTOLGEN_RT_OK) return st;
-  mul3(mu, c);
-  mu_d[0] = mu[0];
-  mu_d[1] = mu[1];
-  mu_d[2] = mu[2];
-  return VTOLGEN_RT_OK;
+  st = vtolgen_rt_mu_d_35(self, &x, &ref, mu_d);   /* writes mu_d only when it succeeds */
+  if (st == VTOLGEN_RT_OK) mul3(mu_d, c);
+  return st;
 }

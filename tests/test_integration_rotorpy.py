@@ -267,6 +267,11 @@ def test_report_targets_are_decided_by_the_metrics():
         assert sum(x.startswith(f"| {name} |") for x in lines) == 1
         assert f"not judged: {what} not flown to the end" in next(
             x for x in lines if x.startswith(f"| {name} |"))
+    # the plain law's far start stands for two columns, and is named once when it is missing
+    plain = [r for r in res if (r["vehicle"], r["scenario"], r["controller"])
+             != ("crazyflie", "far-start", "vtolgen")]
+    line = next(x for x in R.targets(plain, 30.0).splitlines() if x.startswith("| crazyflie |"))
+    assert "not judged: far-start vtolgen not flown" in line and line.count("far-start") == 1
 
 
 @pytest.mark.parametrize("vehicle", ["crazyflie", "hummingbird"])

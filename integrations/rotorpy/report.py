@@ -349,13 +349,11 @@ def targets(results, duration):
     lines = ["| vehicle | target | vtolgen (paper's law) | + drag feedforward (extension) | "
              "+ drag in the design model (extension) |", "|---|---|---|---|---|"]
     for v in VEHICLES:
-        missing = []
-        for s in F.SCENARIOS:
-            for k in VTOLGEN + ("se3",):
-                kk = _flown_as(s, k)
-                r = by.get((v, s, kk))
-                if r is None or not r["metrics"].get("completed", True):
-                    missing.append(f"{s} {kk}")
+        # each flight once (off the circle the feedforward column is the plain law's flight)
+        needed = dict.fromkeys((s, _flown_as(s, k)) for s in F.SCENARIOS
+                               for k in VTOLGEN + ("se3",))
+        missing = [f"{s} {k}" for s, k in needed
+                   if (v, s, k) not in by or not by[(v, s, k)]["metrics"].get("completed", True)]
         if missing:
             lines.append(f"| {v} | not judged: {', '.join(missing)} not flown to the end | | | |")
             continue
