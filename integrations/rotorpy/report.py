@@ -84,12 +84,18 @@ def _one(job, downsample=True, rotor_noise=None, rotor_scale=None):
             "t": r["t"][::step].tolist(), "err": r["err"][::step].tolist()}
 
 
+def _to_fly(scen, kinds):
+    """The controllers of `kinds` that need a flight of their own in `scen` (_flown_as)."""
+    return [k for k in kinds if _flown_as(scen, k) == k]
+
+
 def jobs_of(duration):
-    """The flights: every scenario with vtolgen, the drag in the design model and SE3Control;
-    the circle also with the drag feedforward (the plain law where r' = 0)."""
-    work = [(v, s, c, duration) for v in VEHICLES for s in F.SCENARIOS
-            for c in CONTROLLERS + ("vtolgen-drag-model",)]
-    return work + [(v, "circle-drag", "vtolgen-drag", duration) for v in VEHICLES]
+    """The flights: every scenario with vtolgen, the drag in the design model and SE3Control,
+    then the drag feedforward where it differs from the plain law (_flown_as: the circle).
+    The order is the plot's draw order."""
+    return [(v, s, c, duration)
+            for kinds in (CONTROLLERS + ("vtolgen-drag-model",), ("vtolgen-drag",))
+            for v in VEHICLES for s in F.SCENARIOS for c in _to_fly(s, kinds)]
 
 
 # --floor: the far start flown on until the errors stop decaying (docs/simulation.md); per
@@ -147,13 +153,14 @@ def run_floor(vehicle, jobs, rotor_noise=None, rotor_scale=None):
                    rotor_scale=rotor_scale)
 
 
-# --margins: the controllers flown in every scenario (the circle also with the feedforward)
+# --margins: the controllers flown in every scenario (then the feedforward where it differs
+# from the plain law, _flown_as)
 MARGINS_FLIGHTS = ("vtolgen", "vtolgen-drag-model", "se3", "se3-margins")
 
 
 def margins_jobs(vehicle, duration):
-    work = [(vehicle, s, k, duration) for s in F.SCENARIOS for k in MARGINS_FLIGHTS]
-    return work + [(vehicle, "circle-drag", "vtolgen-drag", duration)]
+    return [(vehicle, s, k, duration) for kinds in (MARGINS_FLIGHTS, ("vtolgen-drag",))
+            for s in F.SCENARIOS for k in _to_fly(s, kinds)]
 
 
 def run_margins(vehicle, duration, jobs):
@@ -217,7 +224,7 @@ def run_unit(vehicle, c, lim, duration, jobs, seed=0):
                "min_phase_margin_deg": lim.min_phase_margin_deg, "min_damping": lim.min_damping}
     work = []
     for s in F.SCENARIOS:
-        kinds = ["vtolgen", "vtolgen-drag-model"] + (["vtolgen-drag"] if s == "circle-drag" else [])
+        kinds = _to_fly(s, ("vtolgen", "vtolgen-drag-model", "vtolgen-drag"))
         work += [(vehicle, s, k, duration, tuned, c) for k in kinds]
         work.append((vehicle, s, "se3", duration))
     return summary, fly_all(work, jobs)
