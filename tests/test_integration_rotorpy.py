@@ -318,18 +318,20 @@ def test_floor_of_finds_where_an_error_stays_low():
     res = [{"vehicle": "hummingbird", "scenario": "far-start", "controller": "se3",
             "t": t.tolist(), "err": e.tolist(), "metrics": {"t_end": 9.0}}]
     line = R.floor_table(res).splitlines()[-1]
-    assert line == ("| hummingbird, far-start | se3 | 9 s | 4.0 s | 1e-16 / 2.5e-16 / 5e-16 m "
+    assert line == ("| hummingbird, far-start | se3 | 9 s | — | 4.0 s | 1e-16 / 2.5e-16 / 5e-16 m "
                     "| 1e-16 / 3.5e-16 / 1 m |")     # the last 10 s of 9 s: every sample
     slow = [dict(res[0], t=(2 * t).tolist(), err=np.r_[e[:-1], 2e-15].tolist(),
                  metrics={"t_end": 18.0})]          # the last 10 s: t >= 8 s, e[4:]
     line = R.floor_table(slow).splitlines()[-1]
-    assert line == ("| hummingbird, far-start | se3 | 18 s | not within the flight | — "
+    assert line == ("| hummingbird, far-start | se3 | 18 s | — | not within the flight | — "
                     "| 1e-16 / 3.5e-16 / 2e-15 m |")
+    at30 = [dict(res[0], t=(4 * t).tolist(), metrics={"t_end": 36.0})]   # first at >= 30 s: 32 s
+    assert R.floor_table(at30).splitlines()[-1].split(" | ")[3] == "4e-16 m"
 
 
 def test_report_refuses_an_option_it_would_ignore(capsys):
     """report: --vehicle without --floor, --length-unit or --margins, or two of those, a bad
-    or misplaced --rotor-noise or --rotor-scale: exit 2 before anything flies."""
+    or misplaced --rotor-noise, --rotor-scale or --no-aero: exit 2 before anything flies."""
     from vtolgen.integrations.rotorpy import report as R
     one = "--floor, --length-unit and --margins: one at a time"
     for argv, msg in ((["--vehicle", "crazyflie"],
@@ -345,10 +347,33 @@ def test_report_refuses_an_option_it_would_ignore(capsys):
                       (["--floor", "--rotor-scale", "0"],
                        "--rotor-scale: expected a finite factor > 0, got 0.0"),
                       (["--floor", "--rotor-scale", "3", "--rotor-noise", "1e-8"],
-                       "--rotor-scale: not with --rotor-noise")):
+                       "--rotor-scale: not with --rotor-noise"),
+                      (["--no-aero"], "--no-aero: only with --floor"),
+                      (["--floor", "--no-aero", "--rotor-noise", "1e-8"],
+                       "--no-aero: not with --rotor-noise")):
         with pytest.raises(SystemExit) as ex:
             R.main(argv)
         assert ex.value.code == 2 and msg in capsys.readouterr().err
+
+
+def test_fly_without_aerodynamics():
+    """fly(aero=False): rotorpy's vehicle without its aerodynamics, so the same start flies
+    differently (no drag); --floor --no-aero flies the paper's law where the design-model
+    drag would be flown (with no drag to model, D = 0 is the paper's law)."""
+    cfg = config_mod.load(CONFIGS / "crazyflie.toml")
+    on = F.fly("crazyflie", "far-start", "se3", cfg, duration=1.0)
+    off = F.fly("crazyflie", "far-start", "se3", cfg, duration=1.0, aero=False)
+    again = F.fly("crazyflie", "far-start", "se3", cfg, duration=1.0, aero=False)
+    assert on["metrics"]["completed"] and off["metrics"]["completed"]
+    assert np.array_equal(off["x"], again["x"])
+    assert np.max(np.abs(off["x"] - on["x"])) > 1e-4
+    from vtolgen.integrations.rotorpy import report as R
+    for v in R.FLOOR_FLIGHTS:
+        assert R.floor_flights(v) == R.FLOOR_FLIGHTS[v]
+        kinds = [k for k, _ in R.floor_flights(v, aero=False)]
+        assert "vtolgen-drag-model" not in kinds and kinds[0] == "vtolgen"
+        assert [t for _, t in R.floor_flights(v, aero=False)] == \
+            [t for _, t in R.FLOOR_FLIGHTS[v]]
 
 
 def test_length_unit_option_in_rotorpy():

@@ -22,6 +22,8 @@ commanded rotor speed, the same sequence for every controller: the loop's sensit
 actuator perturbation of known size, which is what orders the floors of report --floor.
 rotor_scale (fly): the same vehicle with its rotor speeds represented 1 / sqrt(s) as large
 (rescaled_rotors): what changes with it is rounding only.
+aero (fly, default on): off, the vehicle has no drag at all and the paper's model of it is
+exact (report --floor --no-aero: what is left of the far start's tail without any model error).
 Metrics: the position error at 10 s and at the end, the time after which it stays below 1 cm,
 and the samples after the first second whose commanded rotor speeds leave the vehicle's range
 (rotor_speed_min .. rotor_speed_max): a saturated command.
@@ -188,15 +190,16 @@ class RotorNoise:
 
 
 def fly(vehicle, scen, kind, cfg, duration=30.0, rate=500.0, length_unit=None,
-        rotor_noise=None, rotor_scale=None):
+        rotor_noise=None, rotor_scale=None, aero=True):
     """One flight; returns the time series and the metrics (length_unit: make_controller;
     rotor_noise: None, or the standard deviation of RotorNoise, rad/s; rotor_scale: None, or
-    the s of rescaled_rotors)."""
+    the s of rescaled_rotors; aero=False: rotorpy's aerodynamics off, no drag of any kind,
+    so that the paper's model of the vehicle is exact)."""
     qp = vehicle_params(vehicle)
     qp = qp if rotor_scale is None else rescaled_rotors(qp, rotor_scale)
     traj, init, force, eps_M = scenario(scen, qp, cfg)
     veh = DisturbedMultirotor(qp, force_enu=force, eps_M=eps_M, initial_state=init,
-                              control_abstraction="cmd_motor_speeds", aero=True)
+                              control_abstraction="cmd_motor_speeds", aero=bool(aero))
     ctl = make_controller(kind, qp, cfg, length_unit)
     ctl = ctl if rotor_noise is None else RotorNoise(ctl, rotor_noise)
     env = Environment(vehicle=veh, controller=ctl, trajectory=traj, sim_rate=rate,

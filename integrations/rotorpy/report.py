@@ -13,7 +13,7 @@ rotorpy markers) and docs/img/.
     python -m vtolgen.integrations.rotorpy.report --out out/rotorpy [--duration 30]
         [--jobs 2] [--update-docs] [--plot-only]
     python -m vtolgen.integrations.rotorpy.report --floor [--vehicle V] [--rotor-noise SIGMA]
-        [--rotor-scale S] [--out out/rotorpy]
+        [--rotor-scale S] [--no-aero] [--out out/rotorpy]
     python -m vtolgen.integrations.rotorpy.report --length-unit C [--vehicle V]
         [--max-thrust N] [--min-gain-margin K] [--min-phase-margin DEG] [--min-damping Z]
     python -m vtolgen.integrations.rotorpy.report --margins [--vehicle V] [--out out/rotorpy]
@@ -25,7 +25,9 @@ compare (docs/simulation.md); with --rotor-noise SIGMA the same flights with whi
 added to the commanded rotor speeds and, beside each tail, its linear prediction
 (rotor_noise.py; floor-VEHICLE-noise.md); with --rotor-scale S the same vehicle with its rotor
 speeds represented 1/sqrt(S) as large (flights.rescaled_rotors: the same flights in exact
-arithmetic, so what moves the floors is rounding; floor-VEHICLE-scaleS.md). --length-unit measures the length-unit extension
+arithmetic, so what moves the floors is rounding; floor-VEHICLE-scaleS.md); with --no-aero
+without rotorpy's aerodynamics, so that no drag is left to model (floor-VEHICLE-noaero.md).
+--length-unit measures the length-unit extension
 (derive/units.py: the saturation widths C instead of 1 m, 1 m/s): the preset re-tuned in that
 unit with the limits given, every scenario flown with it beside SE3Control (unit-VEHICLE.md).
 --margins compares at equal robustness: every scenario of a vehicle (the Crazyflie's by
@@ -63,10 +65,15 @@ LABEL = {"hover-force": "hover, constant force + lever torque",
          "circle-drag": "circle 1 m, 0.2 Hz, drag", "far-start": "start 2 m away"}
 
 
-def _one(job, downsample=True, rotor_noise=None, rotor_scale=None):
+# flights.fly's options of a flight, as the comparison flies them
+FLY_OPTIONS = {"rotor_noise": None, "rotor_scale": None, "aero": True}
+
+
+def _one(job, downsample=True, fly_options=None):
     """One flight: job = (vehicle, scenario, controller, duration) with the vehicle's preset,
-    or (..., config, length unit) for the length-unit extension (run_unit); rotor_noise,
-    rotor_scale: flights.fly's."""
+    or (..., config, length unit) for the length-unit extension (run_unit); fly_options:
+    flights.fly's rotor_noise, rotor_scale and aero (FLY_OPTIONS), kept in the result."""
+    o = {**FLY_OPTIONS, **(fly_options or {})}
     vehicle, scen, kind, duration, *unit = job
     try:
         os.nice(5)
@@ -74,13 +81,11 @@ def _one(job, downsample=True, rotor_noise=None, rotor_scale=None):
         pass
     cfg, c = unit if unit else (config_mod.load(CONFIGS / f"{vehicle}.toml"), None)
     # the tuned config of run_unit carries its width (gains.saturation_width = c)
-    r = F.fly(vehicle, scen, kind, cfg, duration=duration, rotor_noise=rotor_noise,
-              rotor_scale=rotor_scale)
+    r = F.fly(vehicle, scen, kind, cfg, duration=duration, **o)
     step = max(1, len(r["t"]) // 3000) if downsample else 1
     return {"vehicle": vehicle, "scenario": scen, "controller": kind, "exit": r["exit"],
             "length_unit": c,
-            "metrics": r["metrics"], "wall_s": r["wall_s"], "rotor_noise": rotor_noise,
-            "rotor_scale": rotor_scale,
+            "metrics": r["metrics"], "wall_s": r["wall_s"], **o,
             "t": r["t"][::step].tolist(), "err": r["err"][::step].tolist()}
 
 
@@ -108,6 +113,7 @@ FLOOR_FLIGHTS = {"hummingbird": (("vtolgen-drag-model", 45.0), ("se3", 45.0),
                                ("se3-matched", 80.0), ("se3-margins", 80.0))}
 FLOOR_LEVEL = 1e-15   # m: "at the floor" = below this for the rest of the flight
 FLOOR_LAST = 10.0     # s: the end of the flight summarised whatever the level
+FLOOR_AT = 30.0       # s: the comparison's time, where the floor flights are also read
 
 
 def floor_table(res, rotor_noise=None):
@@ -117,18 +123,21 @@ def floor_table(res, rotor_noise=None):
     pred = rotor_noise is not None
     if pred:
         from .rotor_noise import median_norm, position_covariance
-    rows = ["| vehicle, scenario | controller | flight | stays below 1e-15 m after | then: min / median / max "
+    rows = [f"| vehicle, scenario | controller | flight | error at {FLOOR_AT:.0f} s "
+            "| stays below 1e-15 m after | then: min / median / max "
             f"| last {FLOOR_LAST:.0f} s: min / median / max |" +
             (" predicted median (linear) |" if pred else ""),
-            "|---|---|---|---|---|---|" + ("---|" if pred else "")]
+            "|---|---|---|---|---|---|---|" + ("---|" if pred else "")]
     for r in res:
         t, e = np.asarray(r["t"], float), np.asarray(r["err"], float)
         f = F.floor_of(t, e, FLOOR_LEVEL)
         after = ("not within the flight | —" if f is None else
                  f"{f[0]:.1f} s | {f[1]:.2g} / {f[2]:.2g} / {f[3]:.2g} m")
         last = e[t >= t[-1] - FLOOR_LAST]
+        i = int(np.searchsorted(t, FLOOR_AT - 1e-9))
+        at = "—" if i >= len(t) else f"{e[i]:.2g} m"
         row = (f"| {r['vehicle']}, {r['scenario']} | {r['controller']} | "
-               f"{r['metrics']['t_end']:.0f} s | {after} | {last.min():.2g} / "
+               f"{r['metrics']['t_end']:.0f} s | {at} | {after} | {last.min():.2g} / "
                f"{np.median(last):.2g} / {last.max():.2g} m |")
         if pred:
             P = position_covariance(r["vehicle"], r["controller"], rotor_noise,
@@ -138,19 +147,28 @@ def floor_table(res, rotor_noise=None):
     return "\n".join(rows)
 
 
-def fly_all(work, jobs, downsample=True, rotor_noise=None, rotor_scale=None):
+def fly_all(work, jobs, downsample=True, fly_options=None):
     """The flights of `work` (see _one), in `jobs` worker processes."""
     if jobs > 1:
         with ProcessPoolExecutor(jobs) as ex:
             return list(ex.map(_one, work, [downsample] * len(work),
-                               [rotor_noise] * len(work), [rotor_scale] * len(work)))
-    return [_one(w, downsample, rotor_noise, rotor_scale) for w in work]
+                               [fly_options] * len(work)))
+    return [_one(w, downsample, fly_options) for w in work]
 
 
-def run_floor(vehicle, jobs, rotor_noise=None, rotor_scale=None):
-    work = [(vehicle, "far-start", kind, t) for kind, t in FLOOR_FLIGHTS[vehicle]]
-    return fly_all(work, jobs, downsample=False, rotor_noise=rotor_noise,
-                   rotor_scale=rotor_scale)
+def floor_flights(vehicle, aero=True):
+    """The far-start flights of --floor, (controller, seconds): FLOOR_FLIGHTS; without the
+    aerodynamics (aero=False) there is no drag to model, and the design-model drag's flight
+    is the paper's law (D = 0)."""
+    return tuple(("vtolgen" if not aero and k == "vtolgen-drag-model" else k, t)
+                 for k, t in FLOOR_FLIGHTS[vehicle])
+
+
+def run_floor(vehicle, jobs, rotor_noise=None, rotor_scale=None, aero=True):
+    work = [(vehicle, "far-start", kind, t) for kind, t in floor_flights(vehicle, aero)]
+    return fly_all(work, jobs, downsample=False,
+                   fly_options={"rotor_noise": rotor_noise, "rotor_scale": rotor_scale,
+                                "aero": aero})
 
 
 # --margins: the controllers flown in every scenario (then the feedforward where it differs
@@ -444,6 +462,11 @@ def main(argv=None):
                    help="with --floor: the same vehicle with its rotor speeds represented "
                         "1/sqrt(S) as large (flights.rescaled_rotors: equal in exact "
                         "arithmetic, so what changes is rounding; floor-VEHICLE-scaleS.md)")
+    p.add_argument("--no-aero", action="store_true",
+                   help="with --floor: rotorpy's aerodynamics off (no drag: the paper's model "
+                        "of the vehicle exact; the design-model drag's flight becomes the "
+                        "paper's law), what is left of the tail without model error "
+                        "(floor-VEHICLE-noaero.md)")
     p.add_argument("--margins", action="store_true",
                    help="instead: every scenario of --vehicle with SE3Control also made to "
                         "keep the presets' margins and damping (x2 / 30 deg / 0.3), beside "
@@ -469,6 +492,11 @@ def main(argv=None):
     if a.rotor_noise is not None and not (np.isfinite(a.rotor_noise) and a.rotor_noise > 0):
         p.error(f"--rotor-noise: expected a finite standard deviation > 0 rad/s, got "
                 f"{a.rotor_noise:g}")
+    if a.no_aero and not a.floor:
+        p.error("--no-aero: only with --floor")
+    if a.no_aero and a.rotor_noise is not None:
+        p.error("--no-aero: not with --rotor-noise (its linear prediction models the vehicle "
+                "with its aerodynamics)")
     if a.rotor_scale is not None:
         if not a.floor:
             p.error("--rotor-scale: only with --floor")
@@ -506,9 +534,13 @@ def main(argv=None):
         print(md)
         return 0
     if a.floor:
-        md = floor_table(run_floor(vehicle, a.jobs, a.rotor_noise, a.rotor_scale),
-                         a.rotor_noise)
+        md = floor_table(run_floor(vehicle, a.jobs, a.rotor_noise, a.rotor_scale,
+                                   aero=not a.no_aero), a.rotor_noise)
         name = f"floor-{vehicle}" + ("" if a.rotor_noise is None else "-noise")
+        if a.no_aero:
+            name += "-noaero"
+            md = ("rotorpy's aerodynamics off: no drag (the paper's model of the vehicle "
+                  "exact)\n\n" + md)
         if a.rotor_noise is not None:
             md = (f"rotor speed command noise: {a.rotor_noise:g} rad/s (white, seeded)\n\n"
                   + md)
