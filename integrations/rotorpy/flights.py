@@ -218,10 +218,14 @@ def fly(vehicle, scen, kind, cfg, duration=30.0, rate=500.0, length_unit=None,
             "estimates": ctl.estimates if kind.startswith("vtolgen") else None}
 
 
+def sample_at(t, ts):
+    """The index of a series' first sample at or after time ts (len(t) when none is)."""
+    return int(np.searchsorted(t, ts - 1e-9))
+
+
 def metrics(t, e, w_cmd, qp, duration):
     def at(ts):
-        i = int(np.searchsorted(t, ts - 1e-9))
-        return float(e[min(i, len(e) - 1)]) if len(e) else math.nan
+        return float(e[min(sample_at(t, ts), len(e) - 1)]) if len(e) else math.nan
     above = np.nonzero(e >= 0.01)[0]
     t1cm = (float(t[0]) if above.size == 0 else
             (None if above[-1] == len(t) - 1 else float(t[above[-1] + 1])))

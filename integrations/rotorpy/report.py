@@ -134,7 +134,7 @@ def floor_table(res, rotor_noise=None):
         after = ("not within the flight | —" if f is None else
                  f"{f[0]:.1f} s | {f[1]:.2g} / {f[2]:.2g} / {f[3]:.2g} m")
         last = e[t >= t[-1] - FLOOR_LAST]
-        i = int(np.searchsorted(t, FLOOR_AT - 1e-9))
+        i = F.sample_at(t, FLOOR_AT)
         at = "—" if i >= len(t) else f"{e[i]:.2g} m"
         row = (f"| {r['vehicle']}, {r['scenario']} | {r['controller']} | "
                f"{r['metrics']['t_end']:.0f} s | {at} | {after} | {last.min():.2g} / "
@@ -373,10 +373,9 @@ def targets(results, duration):
     by = {(r["vehicle"], r["scenario"], r["controller"]): r for r in results}
     lines = ["| vehicle | target | vtolgen (paper's law) | + drag feedforward (extension) | "
              "+ drag in the design model (extension) |", "|---|---|---|---|---|"]
+    # each flight once (off the circle the feedforward column is the plain law's flight)
+    needed = [(s, k) for s in F.SCENARIOS for k in _to_fly(s, VTOLGEN + ("se3",))]
     for v in VEHICLES:
-        # each flight once (off the circle the feedforward column is the plain law's flight)
-        needed = dict.fromkeys((s, _flown_as(s, k)) for s in F.SCENARIOS
-                               for k in VTOLGEN + ("se3",))
         missing = [f"{s} {k}" for s, k in needed
                    if (v, s, k) not in by or not by[(v, s, k)]["metrics"].get("completed", True)]
         if missing:
